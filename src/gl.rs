@@ -1,0 +1,338 @@
+//! A software pipeline with OpenGL 1.x semantics, for §1 ("based on OpenGL").
+//!
+//! No OpenGL library is used. This module is the part of GL 1.1 that the
+//! paper's five steps need, with every choice an implementation may make
+//! written down (`spec/decisions.md`, "rasterizer"):
+//!
+//! - clipping against the six planes of the clip volume `-w ≤ x, y, z ≤ w`
+//!   (GL 1.1 §2.11), attributes interpolated linearly in clip space;
+//! - the viewport transform `x_w = (x/w + 1)·W/2`, `y_w = (y/w + 1)·H/2`,
+//!   `z_w = (z/w + 1)/2` (glDepthRange(0, 1)), window origin bottom-left;
+//! - window coordinates snapped to [`SUBPIXEL_BITS`] bits of sub-pixel
+//!   precision; edge functions evaluated exactly in `i64`;
+//! - a fragment for pixel `(x, y)` when its centre `(x + ½, y + ½)` is inside
+//!   the triangle; a centre exactly on an edge belongs to the triangle for
+//!   which that edge is a *left* or *bottom* edge (y up), which is the
+//!   "top-left" rule in image rows, so triangles sharing an edge produce each
+//!   fragment exactly once;
+//! - facing from the sign of the window-space area (counter-clockwise is
+//!   front, glFrontFace(GL_CCW)); no culling;
+//! - window depth interpolated linearly in screen space, every other
+//!   attribute perspective-correct (GL 1.1 eq. 3.4);
+//! - depth test `GL_LESS` against a buffer cleared to 1.
+
+use glam::Vec4;
+
+/// Bits of sub-pixel precision of snapped window coordinates (1/256 pixel).
+pub const SUBPIXEL_BITS: u32 = 8;
+/// `2^SUBPIXEL_BITS`: fixed-point units per pixel.
+pub const SUBPIXEL_SCALE: i64 = 1 << SUBPIXEL_BITS;
+/// Largest viewport side the fixed-point edge functions are proven for:
+/// coordinates up to 2^14 pixels · 2^8 sub-pixels give products below 2^45.
+pub const MAX_VIEWPORT_SIDE: u32 = 16_384;
+/// Value the depth buffer is cleared to (glClearDepth(1)).
+pub const DEPTH_CLEAR: f32 = 1.0;
+
+/// A vertex after the vertex stage: clip-space position and `N` varyings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClipVertex<const N: usize> {
+    /// Clip coordinates `(x, y, z, w)`.
+    pub clip: Vec4,
+    /// Attributes to interpolate (perspective-correct).
+    pub varyings: [f32; N],
+}
+
+/// The viewport: a window of `width × height` pixels with origin bottom-left.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Viewport {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+/// Window coordinates of a clip-space point: `(x_w, y_w, z_w)`.
+///
+/// GL 1.1 §2.10.1: perspective division then the viewport transform with
+/// glDepthRange(0, 1). Used by the rasterizer and by every lookup into a
+/// buffer, so the two agree to the bit.
+pub fn window_from_clip(clip: Vec4, vp: Viewport) -> (f64, f64, f64) {
+    let w = clip.w as f64;
+    let xn = clip.x as f64 / w;
+    let yn = clip.y as f64 / w;
+    let zn = clip.z as f64 / w;
+    (
+        (xn + 1.0) * 0.5 * vp.width as f64,
+        (yn + 1.0) * 0.5 * vp.height as f64,
+        (zn + 1.0) * 0.5,
+    )
+}
+
+/// One fragment produced by [`rasterize`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fragment<const N: usize> {
+    /// Pixel column, 0 at the left.
+    pub x: u32,
+    /// Pixel row in window coordinates, 0 at the **bottom** (GL).
+    pub y: u32,
+    /// Window depth in `[0, 1]`, interpolated linearly in screen space.
+    pub depth: f32,
+    /// Perspective-correct varyings.
+    pub varyings: [f32; N],
+    /// True when the triangle is counter-clockwise in window space.
+    pub front_facing: bool,
+}
+
+/// Signed distance of a clip-space point to clip plane `k` (inside when ≥ 0).
+fn plane_distance(p: Vec4, k: usize) -> f32 {
+    match k {
+        0 => p.w + p.x,
+        1 => p.w - p.x,
+        2 => p.w + p.y,
+        3 => p.w - p.y,
+        4 => p.w + p.z,
+        _ => p.w - p.z,
+    }
+}
+
+fn lerp_vertex<const N: usize>(a: &ClipVertex<N>, b: &ClipVertex<N>, t: f32) -> ClipVertex<N> {
+    let mut varyings = [0.0; N];
+    for (i, v) in varyings.iter_mut().enumerate() {
+        *v = a.varyings[i] + (b.varyings[i] - a.varyings[i]) * t;
+    }
+    ClipVertex {
+        clip: a.clip + (b.clip - a.clip) * t,
+        varyings,
+    }
+}
+
+/// Maximum vertices of a triangle clipped by six planes (3 + 6).
+pub const MAX_CLIPPED_VERTICES: usize = 9;
+
+/// Clip a triangle against the six planes of the clip volume (Sutherland–Hodgman).
+///
+/// Returns the vertices of the convex clipped polygon in order (0 to 9 of
+/// them). A vertex on a plane (distance exactly 0) is inside. Attributes of
+/// new vertices are interpolated linearly in clip space at
+/// `t = d_a / (d_a − d_b)`.
+pub fn clip_triangle<const N: usize>(
+    tri: &[ClipVertex<N>; 3],
+) -> ([ClipVertex<N>; MAX_CLIPPED_VERTICES], usize) {
+    let mut buf = [tri[0]; MAX_CLIPPED_VERTICES];
+    let mut len = 3;
+    buf[1] = tri[1];
+    buf[2] = tri[2];
+    for k in 0..6 {
+        let input = buf;
+        let n = len;
+        len = 0;
+        for i in 0..n {
+            let a = &input[i];
+            let b = &input[(i + 1) % n];
+            let da = plane_distance(a.clip, k);
+            let db = plane_distance(b.clip, k);
+            if da >= 0.0 {
+                buf[len] = *a;
+                len += 1;
+            }
+            if (da >= 0.0) != (db >= 0.0) {
+                let t = da / (da - db);
+                buf[len] = lerp_vertex(a, b, t);
+                len += 1;
+            }
+        }
+        if len == 0 {
+            break;
+        }
+    }
+    (buf, len)
+}
+
+/// A window-space vertex ready for scan conversion.
+#[derive(Clone, Copy)]
+struct WinVertex<const N: usize> {
+    /// Snapped x, y in 1/`SUBPIXEL_SCALE` pixel units.
+    fx: i64,
+    fy: i64,
+    z: f64,
+    inv_w: f64,
+    varyings: [f32; N],
+}
+
+/// Snap a window coordinate to the fixed-point grid (round half away from zero).
+pub fn snap(coord: f64) -> i64 {
+    crate::math::round64(coord * SUBPIXEL_SCALE as f64) as i64
+}
+
+/// Edge function of the directed edge `a → b` at point `p` (twice the signed
+/// area of `a, b, p`; positive when `p` is to the left, y up).
+pub fn edge_function(ax: i64, ay: i64, bx: i64, by: i64, px: i64, py: i64) -> i64 {
+    (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+}
+
+/// The tie rule: does a counter-clockwise triangle own its directed edge
+/// `a → b` (a sample exactly on it is inside)? Left edges (going down) and
+/// bottom edges (horizontal, going right) are owned. For any edge exactly one
+/// of `a → b` and `b → a` is owned.
+pub fn owns_edge(dx: i64, dy: i64) -> bool {
+    dy < 0 || (dy == 0 && dx > 0)
+}
+
+/// Scan-convert one triangle: clip, project, snap, and call `emit` for every
+/// fragment whose pixel centre the triangle covers. Degenerate triangles
+/// (zero snapped area) produce nothing.
+pub fn rasterize<const N: usize>(
+    tri: &[ClipVertex<N>; 3],
+    vp: Viewport,
+    emit: &mut impl FnMut(&Fragment<N>),
+) {
+    if !tri.iter().all(|v| v.clip.is_finite()) {
+        return;
+    }
+    let (poly, len) = clip_triangle(tri);
+    // After clipping w ≥ |z| ≥ 0; w = 0 only at the eye point itself, which
+    // a perspective projection with near > 0 has already clipped away.
+    if len < 3 || poly[..len].iter().any(|v| v.clip.w <= 0.0) {
+        return;
+    }
+    let mut win = [WinVertex {
+        fx: 0,
+        fy: 0,
+        z: 0.0,
+        inv_w: 0.0,
+        varyings: [0.0; N],
+    }; MAX_CLIPPED_VERTICES];
+    for i in 0..len {
+        let (x, y, z) = window_from_clip(poly[i].clip, vp);
+        win[i] = WinVertex {
+            fx: snap(x),
+            fy: snap(y),
+            z,
+            inv_w: 1.0 / poly[i].clip.w as f64,
+            varyings: poly[i].varyings,
+        };
+    }
+    // Facing from the area of the whole clipped polygon (GL 1.1 eq. 2.6).
+    let mut area2: i64 = 0;
+    for i in 0..len {
+        let a = &win[i];
+        let b = &win[(i + 1) % len];
+        area2 += a.fx * b.fy - b.fx * a.fy;
+    }
+    if area2 == 0 {
+        return;
+    }
+    let front_facing = area2 > 0;
+    for i in 1..len - 1 {
+        raster_triangle(&win[0], &win[i], &win[i + 1], front_facing, vp, emit);
+    }
+}
+
+fn raster_triangle<const N: usize>(
+    v0: &WinVertex<N>,
+    v1: &WinVertex<N>,
+    v2: &WinVertex<N>,
+    front_facing: bool,
+    vp: Viewport,
+    emit: &mut impl FnMut(&Fragment<N>),
+) {
+    // Orient counter-clockwise so that "inside" is E ≥ 0 on all edges.
+    let mut area = edge_function(v0.fx, v0.fy, v1.fx, v1.fy, v2.fx, v2.fy);
+    let (a, b, c) = if area < 0 {
+        area = -area;
+        (v0, v2, v1)
+    } else {
+        (v0, v1, v2)
+    };
+    if area == 0 {
+        return;
+    }
+    let s = SUBPIXEL_SCALE;
+    let min_x = a.fx.min(b.fx).min(c.fx);
+    let max_x = a.fx.max(b.fx).max(c.fx);
+    let min_y = a.fy.min(b.fy).min(c.fy);
+    let max_y = a.fy.max(b.fy).max(c.fy);
+    // Pixels whose centre x·s + s/2 lies in [min, max].
+    let px0 = ((min_x - s / 2).div_euclid(s)).max(0);
+    let px1 = ((max_x - s / 2).div_euclid(s)).min(vp.width as i64 - 1);
+    let py0 = ((min_y - s / 2).div_euclid(s)).max(0);
+    let py1 = ((max_y - s / 2).div_euclid(s)).min(vp.height as i64 - 1);
+    let own_bc = owns_edge(c.fx - b.fx, c.fy - b.fy);
+    let own_ca = owns_edge(a.fx - c.fx, a.fy - c.fy);
+    let own_ab = owns_edge(b.fx - a.fx, b.fy - a.fy);
+    let inside = |e: i64, owned: bool| e > 0 || (e == 0 && owned);
+    let area_f = area as f64;
+    for py in py0..=py1 {
+        let cy = py * s + s / 2;
+        for px in px0..=px1 {
+            let cx = px * s + s / 2;
+            let w0 = edge_function(b.fx, b.fy, c.fx, c.fy, cx, cy);
+            let w1 = edge_function(c.fx, c.fy, a.fx, a.fy, cx, cy);
+            let w2 = edge_function(a.fx, a.fy, b.fx, b.fy, cx, cy);
+            if !(inside(w0, own_bc) && inside(w1, own_ca) && inside(w2, own_ab)) {
+                continue;
+            }
+            let l0 = w0 as f64 / area_f;
+            let l1 = w1 as f64 / area_f;
+            let l2 = w2 as f64 / area_f;
+            let depth = (l0 * a.z + l1 * b.z + l2 * c.z) as f32;
+            let q0 = l0 * a.inv_w;
+            let q1 = l1 * b.inv_w;
+            let q2 = l2 * c.inv_w;
+            let qs = q0 + q1 + q2;
+            let mut varyings = [0.0f32; N];
+            for (k, v) in varyings.iter_mut().enumerate() {
+                *v = ((q0 * a.varyings[k] as f64
+                    + q1 * b.varyings[k] as f64
+                    + q2 * c.varyings[k] as f64)
+                    / qs) as f32;
+            }
+            emit(&Fragment {
+                x: px as u32,
+                y: py as u32,
+                depth,
+                varyings,
+                front_facing,
+            });
+        }
+    }
+}
+
+/// A depth buffer, row-major, top image row first (like every stored image).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepthBuffer {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Depth values, `width · height`, cleared to [`DEPTH_CLEAR`].
+    pub data: alloc::vec::Vec<f32>,
+}
+
+impl DepthBuffer {
+    /// A buffer cleared to [`DEPTH_CLEAR`].
+    pub fn new(vp: Viewport) -> Self {
+        DepthBuffer {
+            width: vp.width,
+            height: vp.height,
+            data: alloc::vec![DEPTH_CLEAR; vp.width as usize * vp.height as usize],
+        }
+    }
+
+    /// Depth test `GL_LESS` with depth write: returns true (and stores the
+    /// depth) when `depth` is strictly less than the stored value.
+    pub fn test_and_write(&mut self, x: u32, y: u32, depth: f32) -> bool {
+        let i = ((self.height - 1 - y) * self.width + x) as usize;
+        if depth < self.data[i] {
+            self.data[i] = depth;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// Index into a top-row-first image of the window pixel `(x, y)` (y up).
+pub fn image_index(x: u32, y: u32, vp: Viewport) -> usize {
+    ((vp.height - 1 - y) * vp.width + x) as usize
+}

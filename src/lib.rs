@@ -1,0 +1,40 @@
+//! # sylva
+//!
+//! A reference implementation of Chen, Yan, Zhang and Wu, *Realistic Rendering
+//! of Trees Based on Environmental Features and Species* (Journal of Software,
+//! 2000). Modules follow the paper: [`section1`] is §1 (broadleaf trees by
+//! polygons with z-buffer shadows through ID colours), on the software OpenGL
+//! 1.x pipeline of [`gl`] and [`lighting`]. Paper items are cited by the IDs of
+//! the reading notes (S1–S5, C1–C3, A1–A16); `spec/traceability.md` maps each
+//! to its function and test.
+//!
+//! The library is `#![no_std]` with `alloc`; the `std` feature (default) adds
+//! file output ([`output`]) and the `sylva` command-line program.
+//!
+//! Determinism: the same scene and settings give the same bytes on every run
+//! and build (`spec/determinism.md`): all floating point is scalar IEEE-754,
+//! every transcendental goes through [`math`] (libm), every random choice
+//! through [`rng::Pcg32`].
+
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+extern crate alloc;
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod error;
+pub mod gl;
+pub mod lighting;
+pub mod math;
+#[cfg(feature = "std")]
+pub mod output;
+pub mod rng;
+pub mod scene;
+pub mod scenes;
+pub mod section1;
+pub mod settings;
+pub mod stages;
+
+pub use error::Error;

@@ -1,0 +1,73 @@
+//! PCG32: the one random number generator of sylva.
+//!
+//! O'Neill's PCG-XSH-RR with 64-bit state and 32-bit output, exactly as the
+//! minimal C edition's `pcg32_srandom_r` / `pcg32_random_r` (constants in
+//! `spec/determinism.md`). Every random choice sylva makes draws from a
+//! [`Pcg32`] seeded from the scene seed; nothing reads a clock or the OS.
+
+/// The LCG multiplier of PCG32 (6364136223846793005).
+pub const PCG32_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+
+/// The stream sylva uses when a caller gives only a seed (the stream of the
+/// published PCG demo, 54).
+pub const DEFAULT_STREAM: u64 = 54;
+
+/// A PCG32 generator (64-bit state, odd increment).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pcg32 {
+    state: u64,
+    inc: u64,
+}
+
+impl Pcg32 {
+    /// `pcg32_srandom_r(initstate, initseq)`: state 0, increment `2·initseq+1`,
+    /// step, add `initstate`, step.
+    pub fn new(initstate: u64, initseq: u64) -> Self {
+        let mut rng = Pcg32 {
+            state: 0,
+            inc: (initseq << 1) | 1,
+        };
+        rng.next_u32();
+        rng.state = rng.state.wrapping_add(initstate);
+        rng.next_u32();
+        rng
+    }
+
+    /// A generator on sylva's default stream ([`DEFAULT_STREAM`]).
+    pub fn seeded(seed: u64) -> Self {
+        Self::new(seed, DEFAULT_STREAM)
+    }
+
+    /// `pcg32_random_r`: the next 32-bit output (XSH RR of the old state).
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(PCG32_MULTIPLIER).wrapping_add(self.inc);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+
+    /// A float in `[0, 1)`: the top 24 bits of one output times 2^-24 (exact in f32).
+    pub fn next_f32(&mut self) -> f32 {
+        (self.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+    }
+
+    /// A float in `[lo, hi)`, as `lo + (hi - lo) · next_f32()`.
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.next_f32()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_floats_stay_below_one() {
+        let mut r = Pcg32::seeded(7);
+        for _ in 0..10_000 {
+            let x = r.next_f32();
+            assert!((0.0..1.0).contains(&x));
+        }
+    }
+}

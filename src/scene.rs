@@ -1,0 +1,284 @@
+//! Scenes: triangles with materials and textures, a camera and the sun.
+
+use crate::error::Error;
+use crate::lighting::{Light, Material};
+use crate::math;
+use alloc::format;
+use alloc::string::String;
+use alloc::vec::Vec;
+use glam::{Mat4, Vec2, Vec3, Vec4};
+
+/// Largest triangle count: IDcolor `i + 1` must fit in 24 bits (A1).
+pub const MAX_TRIANGLES: usize = (1 << 24) - 1;
+
+/// How far `|to_light|` may be from 1 and still count as a unit vector
+/// (a few f32 ulps of a normalised vector).
+pub const SUN_UNIT_TOLERANCE: f32 = 1e-5;
+
+/// One triangle: three vertex indices and a surface index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Triangle {
+    /// Indices into the mesh's vertex arrays, counter-clockwise seen from the front.
+    pub v: [u32; 3],
+    /// Index into [`Scene::surfaces`].
+    pub surface: u16,
+}
+
+/// An indexed triangle mesh. Triangle `i` of [`Mesh::triangles`] has IDcolor `i + 1`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    /// World-space positions.
+    pub positions: Vec<Vec3>,
+    /// Unit normals, one per vertex.
+    pub normals: Vec<Vec3>,
+    /// Texture coordinates `(s, t)`, one per vertex.
+    pub uvs: Vec<Vec2>,
+    /// Triangles in ID order.
+    pub triangles: Vec<Triangle>,
+}
+
+impl Mesh {
+    /// Append a vertex and return its index.
+    pub fn vertex(&mut self, p: Vec3, n: Vec3, uv: Vec2) -> u32 {
+        self.positions.push(p);
+        self.normals.push(n);
+        self.uvs.push(uv);
+        (self.positions.len() - 1) as u32
+    }
+
+    /// Append a triangle.
+    pub fn triangle(&mut self, a: u32, b: u32, c: u32, surface: u16) {
+        self.triangles.push(Triangle {
+            v: [a, b, c],
+            surface,
+        });
+    }
+}
+
+/// An RGBA8 texture, row 0 at `t = 0` (GL's first row), wrap `GL_REPEAT`,
+/// filter `GL_NEAREST`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Texels, row-major from `t = 0`.
+    pub texels: Vec<[u8; 4]>,
+}
+
+impl Texture {
+    /// `GL_NEAREST` lookup with `GL_REPEAT` wrapping; components as `c / 255`
+    /// (GL 1.1 Table 2.6 conversion of unsigned bytes).
+    pub fn sample(&self, s: f32, t: f32) -> Vec4 {
+        let i = (math::floor(s * self.width as f32) as i64).rem_euclid(self.width as i64);
+        let j = (math::floor(t * self.height as f32) as i64).rem_euclid(self.height as i64);
+        let texel = self.texels[(j as u32 * self.width + i as u32) as usize];
+        Vec4::new(
+            texel[0] as f32 / 255.0,
+            texel[1] as f32 / 255.0,
+            texel[2] as f32 / 255.0,
+            texel[3] as f32 / 255.0,
+        )
+    }
+}
+
+/// How a surface is drawn: its GL material, texture and alpha test.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Surface {
+    /// A name for the manifest ("leaf", "bark", "ground").
+    pub name: String,
+    /// GL material.
+    pub material: Material,
+    /// Index into [`Scene::textures`], modulating the lit colour (GL_MODULATE).
+    pub texture: Option<usize>,
+    /// Alpha-test the texture (`GL_GREATER`, [`crate::section1::ALPHA_TEST_REF`]) in every pass.
+    pub alpha_test: bool,
+}
+
+/// A perspective camera (gluLookAt + gluPerspective).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub eye: Vec3,
+    /// Point looked at.
+    pub target: Vec3,
+    /// Up vector (not parallel to the view direction).
+    pub up: Vec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fovy_deg: f32,
+    /// Near plane distance, > 0.
+    pub near: f32,
+    /// Far plane distance, > near.
+    pub far: f32,
+}
+
+impl Camera {
+    /// Check that the camera defines a projection.
+    pub fn validate(&self) -> Result<(), Error> {
+        let finite = self.eye.is_finite()
+            && self.target.is_finite()
+            && self.up.is_finite()
+            && self.fovy_deg.is_finite()
+            && self.near.is_finite()
+            && self.far.is_finite();
+        if !finite {
+            return Err(Error::Degenerate(String::from(
+                "camera has a non-finite number",
+            )));
+        }
+        let f = self.target - self.eye;
+        if f.length_squared() == 0.0 {
+            return Err(Error::Degenerate(String::from(
+                "camera eye equals its target",
+            )));
+        }
+        if f.cross(self.up).length_squared() == 0.0 {
+            return Err(Error::Degenerate(String::from(
+                "camera up vector is parallel to the view direction",
+            )));
+        }
+        if !(self.fovy_deg > 0.0 && self.fovy_deg < 180.0) {
+            return Err(Error::Degenerate(format!(
+                "camera field of view {} is not in (0, 180) degrees",
+                self.fovy_deg
+            )));
+        }
+        if !(self.near > 0.0 && self.far > self.near) {
+            return Err(Error::Degenerate(String::from(
+                "camera needs 0 < near < far",
+            )));
+        }
+        Ok(())
+    }
+
+    /// `view_from_world` (gluLookAt): rows `s`, `u`, `−f`.
+    pub fn view_from_world(&self) -> Mat4 {
+        let f = (self.target - self.eye).normalize();
+        let s = f.cross(self.up).normalize();
+        let u = s.cross(f);
+        Mat4::from_cols(
+            Vec4::new(s.x, u.x, -f.x, 0.0),
+            Vec4::new(s.y, u.y, -f.y, 0.0),
+            Vec4::new(s.z, u.z, -f.z, 0.0),
+            Vec4::new(-s.dot(self.eye), -u.dot(self.eye), f.dot(self.eye), 1.0),
+        )
+    }
+
+    /// `clip_from_view` (gluPerspective) for an image of aspect `width / height`.
+    pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
+        let g = 1.0 / math::tan(math::radians(self.fovy_deg) * 0.5);
+        let (n, f) = (self.near, self.far);
+        Mat4::from_cols(
+            Vec4::new(g / aspect, 0.0, 0.0, 0.0),
+            Vec4::new(0.0, g, 0.0, 0.0),
+            Vec4::new(0.0, 0.0, (f + n) / (n - f), -1.0),
+            Vec4::new(0.0, 0.0, 2.0 * f * n / (n - f), 0.0),
+        )
+    }
+
+    /// `clip_from_world = clip_from_view · view_from_world`.
+    pub fn clip_from_world(&self, aspect: f32) -> Mat4 {
+        self.clip_from_view(aspect) * self.view_from_world()
+    }
+
+    /// Unit `+z` axis of eye space in world coordinates (toward the eye).
+    pub fn eye_z(&self) -> Vec3 {
+        (self.eye - self.target).normalize()
+    }
+}
+
+/// Unit vector toward the sun from azimuth (clockwise from `+z` toward `+x`)
+/// and elevation above the ground plane `y = 0`, both in degrees.
+pub fn sun_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
+    let az = math::radians(azimuth_deg);
+    let el = math::radians(elevation_deg);
+    Vec3::new(
+        math::cos(el) * math::sin(az),
+        math::sin(el),
+        math::cos(el) * math::cos(az),
+    )
+    .normalize()
+}
+
+/// A scene ready to render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// Scene name.
+    pub name: String,
+    /// All triangles.
+    pub mesh: Mesh,
+    /// Surfaces, indexed by [`Triangle::surface`].
+    pub surfaces: Vec<Surface>,
+    /// Textures, indexed by [`Surface::texture`].
+    pub textures: Vec<Texture>,
+    /// The camera.
+    pub camera: Camera,
+    /// The sun and the light model.
+    pub light: Light,
+    /// Colour of pixels that see no polygon (the clear colour of A and B).
+    pub sky: Vec3,
+}
+
+impl Scene {
+    /// Check everything a render relies on: finite geometry, valid indices,
+    /// unit-length light direction, at most [`MAX_TRIANGLES`] triangles.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.camera.validate()?;
+        let m = &self.mesh;
+        if m.triangles.len() > MAX_TRIANGLES {
+            return Err(Error::TooManyTriangles(m.triangles.len()));
+        }
+        if m.normals.len() != m.positions.len() || m.uvs.len() != m.positions.len() {
+            return Err(Error::Degenerate(String::from(
+                "mesh vertex arrays differ in length",
+            )));
+        }
+        if let Some(i) = m.positions.iter().position(|p| !p.is_finite()) {
+            return Err(Error::Degenerate(format!(
+                "vertex {i} has a non-finite position"
+            )));
+        }
+        if let Some(i) = m.normals.iter().position(|n| !n.is_finite()) {
+            return Err(Error::Degenerate(format!(
+                "vertex {i} has a non-finite normal"
+            )));
+        }
+        if let Some(i) = m.uvs.iter().position(|t| !t.is_finite()) {
+            return Err(Error::Degenerate(format!("vertex {i} has non-finite uv")));
+        }
+        let nv = m.positions.len() as u32;
+        for (i, t) in m.triangles.iter().enumerate() {
+            if t.v.iter().any(|&v| v >= nv) {
+                return Err(Error::Degenerate(format!(
+                    "triangle {i} names a missing vertex"
+                )));
+            }
+            let s = self.surfaces.get(t.surface as usize).ok_or_else(|| {
+                Error::Degenerate(format!("triangle {i} names a missing surface"))
+            })?;
+            if let Some(tex) = s.texture {
+                if tex >= self.textures.len() {
+                    return Err(Error::Degenerate(format!(
+                        "surface '{}' names a missing texture",
+                        s.name
+                    )));
+                }
+            }
+        }
+        for t in &self.textures {
+            if t.width == 0 || t.height == 0 || t.texels.len() != (t.width * t.height) as usize {
+                return Err(Error::Degenerate(String::from(
+                    "texture size does not match its texels",
+                )));
+            }
+        }
+        let l = self.light.to_light;
+        if !l.is_finite() || (l.length() - 1.0).abs() > SUN_UNIT_TOLERANCE {
+            return Err(Error::Degenerate(String::from(
+                "sun direction is not a finite unit vector",
+            )));
+        }
+        Ok(())
+    }
+}

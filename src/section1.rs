@@ -1,0 +1,468 @@
+//! Paper §1: broadleaf trees by polygons, with z-buffer shadows through ID colours.
+//!
+//! The five steps of §1.2, each a function:
+//! [`s1_sz_buffer`] (eye at the sun, parallel projection, IDcolors and depth),
+//! [`s2_sc_buffer`] (eye restored, IDcolors and world positions),
+//! [`s3_image_a`] (OpenGL local illumination), [`s4_image_b`] (ambient only),
+//! and [`s5_composite`] (B over A where a pixel is in shadow), with the
+//! shadow test of §1.2 as [`c1_nearer_than_sz`], [`c2_same_idcolor`],
+//! [`c3_outside_sz`] and their OR, [`is_lit`].
+
+use crate::error::Error;
+use crate::gl::{self, ClipVertex, DepthBuffer, Fragment, Viewport};
+use crate::lighting::{gl_vertex_color, Terms};
+use crate::math;
+use crate::scene::{Scene, MAX_TRIANGLES};
+use alloc::vec;
+use alloc::vec::Vec;
+use glam::{Mat4, Vec3, Vec4};
+use tiny_skia::{
+    BlendMode, FilterQuality, IntSize, Mask, Pixmap, PixmapPaint, PremultipliedColorU8, Transform,
+};
+
+/// Alpha-test reference: a fragment survives when its alpha is `> 0.5`
+/// (glAlphaFunc(GL_GREATER, 0.5)), in every pass (A4).
+pub const ALPHA_TEST_REF: f32 = 0.5;
+
+/// Above this `|light · y|` the light's up reference switches from `+y` to `+z`
+/// (the sun within 2.6° of the zenith), so the light basis never degenerates.
+pub const LIGHT_UP_SWITCH: f32 = 0.999;
+
+/// Half-thickness given to an SZ extent that the scene does not span
+/// (all vertices on one plane across or along the light), in world units.
+pub const SZ_MIN_HALF_EXTENT: f32 = 0.5;
+
+/// Paper A1: IDcolor of triangle `index`: the 24-bit RGB of `index + 1`
+/// (R the high byte). IDcolor 0 means "no polygon".
+pub fn idcolor_from_index(index: usize) -> Result<[u8; 3], Error> {
+    if index >= MAX_TRIANGLES {
+        return Err(Error::TooManyTriangles(index + 1));
+    }
+    let id = index as u32 + 1;
+    Ok([(id >> 16) as u8, (id >> 8) as u8, id as u8])
+}
+
+/// Paper A1: the 24-bit ID of an IDcolor (0 for "no polygon").
+pub fn id_from_idcolor(rgb: [u8; 3]) -> u32 {
+    (rgb[0] as u32) << 16 | (rgb[1] as u32) << 8 | rgb[2] as u32
+}
+
+/// An opaque pixel of an ID pixmap.
+fn id_pixel(rgb: [u8; 3]) -> PremultipliedColorU8 {
+    // Alpha 255: premultiplication leaves the channels exact.
+    PremultipliedColorU8::from_rgba(rgb[0], rgb[1], rgb[2], 255).expect("opaque pixel is valid")
+}
+
+/// Read the 24-bit ID at image index `i` of an ID pixmap.
+pub fn id_at(ids: &Pixmap, i: usize) -> u32 {
+    let p = ids.pixels()[i];
+    id_from_idcolor([p.red(), p.green(), p.blue()])
+}
+
+/// An ID pixmap cleared to IDcolor 0 (opaque black).
+fn id_pixmap(width: u32, height: u32) -> Pixmap {
+    let mut p = Pixmap::new(width, height).expect("validated size");
+    p.fill(tiny_skia::Color::BLACK);
+    p
+}
+
+/// Paper A3: `light_from_world` and the SZ-buffer's clip transform.
+///
+/// The light looks along `d = −to_light`. Its basis is `r = normalize(d × up)`,
+/// `u = r × d`, with `up = +y` (or `+z` past [`LIGHT_UP_SWITCH`]). The extent
+/// on the light plane (along `r`, `u`) and the depth range (along `d`) are the
+/// exact bounds of every vertex of the scene, so every polygon lands inside
+/// the buffer; window depth `z_w = (p·d − min)/(max − min)` is the distance
+/// along the light from the nearest vertex's plane, scaled to `[0, 1]` (A2).
+pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
+    let d = -scene.light.to_light;
+    let up = if math::abs(d.y) > LIGHT_UP_SWITCH {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    let r = d.cross(up).normalize();
+    let u = r.cross(d);
+    let axes = [r, u, d];
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for p in &scene.mesh.positions {
+        for k in 0..3 {
+            let c = axes[k].dot(*p);
+            lo[k] = lo[k].min(c);
+            hi[k] = hi[k].max(c);
+        }
+    }
+    if scene.mesh.positions.is_empty() {
+        lo = [0.0; 3];
+        hi = [0.0; 3];
+    }
+    for k in 0..3 {
+        if hi[k] - lo[k] <= 0.0 {
+            let mid = 0.5 * (lo[k] + hi[k]);
+            lo[k] = mid - SZ_MIN_HALF_EXTENT;
+            hi[k] = mid + SZ_MIN_HALF_EXTENT;
+        }
+    }
+    // ndc_k = 2 (a_k · p − lo_k)/(hi_k − lo_k) − 1 for x, y, z; w = 1.
+    let row = |k: usize| {
+        let sc = 2.0 / (hi[k] - lo[k]);
+        Vec4::new(
+            axes[k].x * sc,
+            axes[k].y * sc,
+            axes[k].z * sc,
+            -lo[k] * sc - 1.0,
+        )
+    };
+    let (rx, ry, rz) = (row(0), row(1), row(2));
+    Mat4::from_cols(
+        Vec4::new(rx.x, ry.x, rz.x, 0.0),
+        Vec4::new(rx.y, ry.y, rz.y, 0.0),
+        Vec4::new(rx.z, ry.z, rz.z, 0.0),
+        Vec4::new(rx.w, ry.w, rz.w, 1.0),
+    )
+}
+
+/// The varyings every pass carries first: texture coordinates (for the alpha test).
+const UV: usize = 2;
+
+/// Draw every triangle of the scene with the depth test `GL_LESS` and the
+/// alpha test, calling `write(triangle_index, fragment)` for each fragment
+/// that passes both. `vary(triangle, corner)` gives the varyings after the uv.
+fn draw<const N: usize>(
+    scene: &Scene,
+    clip_from_world: &Mat4,
+    vp: Viewport,
+    vary: impl Fn(usize, usize) -> [f32; N],
+    mut write: impl FnMut(usize, &Fragment<N>),
+) {
+    let mesh = &scene.mesh;
+    let clip: Vec<Vec4> = mesh
+        .positions
+        .iter()
+        .map(|p| *clip_from_world * p.extend(1.0))
+        .collect();
+    let mut depth = DepthBuffer::new(vp);
+    for (ti, tri) in mesh.triangles.iter().enumerate() {
+        let surface = &scene.surfaces[tri.surface as usize];
+        let texture = surface.texture.map(|t| &scene.textures[t]);
+        let mut verts = [ClipVertex {
+            clip: Vec4::ZERO,
+            varyings: [0.0; N],
+        }; 3];
+        for (k, v) in verts.iter_mut().enumerate() {
+            let vi = tri.v[k] as usize;
+            v.clip = clip[vi];
+            v.varyings = vary(ti, k);
+            v.varyings[0] = mesh.uvs[vi].x;
+            v.varyings[1] = mesh.uvs[vi].y;
+        }
+        gl::rasterize(&verts, vp, &mut |f: &Fragment<N>| {
+            if surface.alpha_test {
+                if let Some(tex) = texture {
+                    if tex.sample(f.varyings[0], f.varyings[1]).w <= ALPHA_TEST_REF {
+                        return;
+                    }
+                }
+            }
+            if depth.test_and_write(f.x, f.y, f.depth) {
+                write(ti, f);
+            }
+        });
+    }
+}
+
+/// Paper S1 (§1.2 step 1, Fig. 1): the SZ-buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SzBuffer {
+    /// IDcolor of the polygon nearest the sun at each texel (tiny-skia pixmap).
+    pub ids: Pixmap,
+    /// Window depth along the light at each texel, 1 where empty (A2).
+    pub depth: Vec<f32>,
+    /// The light's parallel projection (see [`light_clip_from_world`]).
+    pub clip_from_world: Mat4,
+    /// Its viewport (`sz-size` square).
+    pub viewport: Viewport,
+}
+
+/// Paper S1 (§1.2 step 1): "eye at the light; parallel projection of every
+/// polygon with depth test, each filled with its IDcolor".
+pub fn s1_sz_buffer(scene: &Scene, size: u32) -> Result<SzBuffer, Error> {
+    scene.validate()?;
+    let vp = Viewport {
+        width: size,
+        height: size,
+    };
+    let clip_from_world = light_clip_from_world(scene);
+    let mut ids = id_pixmap(size, size);
+    let mut depth = vec![gl::DEPTH_CLEAR; (size * size) as usize];
+    let colors: Vec<[u8; 3]> = (0..scene.mesh.triangles.len())
+        .map(idcolor_from_index)
+        .collect::<Result<_, _>>()?;
+    {
+        let px = ids.pixels_mut();
+        draw::<UV>(
+            scene,
+            &clip_from_world,
+            vp,
+            |_, _| [0.0; UV],
+            |ti, f| {
+                let i = gl::image_index(f.x, f.y, vp);
+                px[i] = id_pixel(colors[ti]);
+                depth[i] = f.depth;
+            },
+        );
+    }
+    Ok(SzBuffer {
+        ids,
+        depth,
+        clip_from_world,
+        viewport: vp,
+    })
+}
+
+/// Paper S2 (§1.2 step 2, Fig. 2): the SC-buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScBuffer {
+    /// IDcolor of the visible polygon at each pixel (tiny-skia pixmap).
+    pub ids: Pixmap,
+    /// World position of the visible point (perspective-correct); zero where no polygon.
+    pub position: Vec<Vec3>,
+    /// Image size.
+    pub viewport: Viewport,
+}
+
+/// Paper S2 (§1.2 step 2): "eye restored; perspective projection with depth
+/// test and the same IDcolors; each pixel keeps its IDcolor and the world
+/// coordinates of its visible point".
+pub fn s2_sc_buffer(scene: &Scene, vp: Viewport) -> Result<ScBuffer, Error> {
+    scene.validate()?;
+    let clip_from_world = scene
+        .camera
+        .clip_from_world(vp.width as f32 / vp.height as f32);
+    let mut ids = id_pixmap(vp.width, vp.height);
+    let mut position = vec![Vec3::ZERO; (vp.width * vp.height) as usize];
+    let colors: Vec<[u8; 3]> = (0..scene.mesh.triangles.len())
+        .map(idcolor_from_index)
+        .collect::<Result<_, _>>()?;
+    let mesh = &scene.mesh;
+    {
+        let px = ids.pixels_mut();
+        draw::<5>(
+            scene,
+            &clip_from_world,
+            vp,
+            |ti, k| {
+                let p = mesh.positions[mesh.triangles[ti].v[k] as usize];
+                [0.0, 0.0, p.x, p.y, p.z]
+            },
+            |ti, f| {
+                let i = gl::image_index(f.x, f.y, vp);
+                px[i] = id_pixel(colors[ti]);
+                position[i] = Vec3::new(f.varyings[2], f.varyings[3], f.varyings[4]);
+            },
+        );
+    }
+    Ok(ScBuffer {
+        ids,
+        position,
+        viewport: vp,
+    })
+}
+
+/// A float RGB image, top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Colours, values in `[0, 1]`.
+    pub rgb: Vec<[f32; 3]>,
+}
+
+/// Paper A16: a colour value in `[0, 1]` to an 8-bit channel,
+/// `floor(clamp(c, 0, 1)·255 + 0.5)`, no gamma (GL 1.x writes lit values as they are).
+pub fn to_u8(c: f32) -> u8 {
+    math::floor(c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}
+
+impl Image {
+    /// The 8-bit opaque tiny-skia pixmap of this image (A16).
+    pub fn to_pixmap(&self) -> Pixmap {
+        let mut p = Pixmap::new(self.width, self.height).expect("validated size");
+        for (dst, c) in p.pixels_mut().iter_mut().zip(&self.rgb) {
+            *dst = id_pixel([to_u8(c[0]), to_u8(c[1]), to_u8(c[2])]);
+        }
+        p
+    }
+}
+
+/// Local illumination of the scene (S3 with [`Terms::Full`], S4 with
+/// [`Terms::AmbientOnly`]): per-vertex GL lighting, two-sided, Gouraud
+/// (perspective-correct), texture `GL_MODULATE`, alpha test, depth `GL_LESS`.
+pub fn render_lit(scene: &Scene, vp: Viewport, terms: Terms) -> Result<Image, Error> {
+    scene.validate()?;
+    let clip_from_world = scene
+        .camera
+        .clip_from_world(vp.width as f32 / vp.height as f32);
+    let eye_z = scene.camera.eye_z();
+    let sky = [scene.sky.x, scene.sky.y, scene.sky.z];
+    let mut rgb = vec![sky; (vp.width * vp.height) as usize];
+    let mesh = &scene.mesh;
+    draw::<10>(
+        scene,
+        &clip_from_world,
+        vp,
+        |ti, k| {
+            let tri = mesh.triangles[ti];
+            let n = mesh.normals[tri.v[k] as usize];
+            let mat = &scene.surfaces[tri.surface as usize].material;
+            let front = gl_vertex_color(n, eye_z, mat, &scene.light, terms);
+            let back = gl_vertex_color(-n, eye_z, mat, &scene.light, terms);
+            [
+                0.0, 0.0, front.x, front.y, front.z, front.w, back.x, back.y, back.z, back.w,
+            ]
+        },
+        |ti, f| {
+            let o = if f.front_facing { 2 } else { 6 };
+            let c = Vec4::new(
+                f.varyings[o],
+                f.varyings[o + 1],
+                f.varyings[o + 2],
+                f.varyings[o + 3],
+            );
+            let surface = &scene.surfaces[mesh.triangles[ti].surface as usize];
+            let t = match surface.texture {
+                Some(t) => scene.textures[t].sample(f.varyings[0], f.varyings[1]),
+                None => Vec4::ONE,
+            };
+            let m = c * t;
+            rgb[gl::image_index(f.x, f.y, vp)] = [m.x, m.y, m.z];
+        },
+    );
+    Ok(Image {
+        width: vp.width,
+        height: vp.height,
+        rgb,
+    })
+}
+
+/// Paper S3 (§1.2 step 3, Fig. 3): image A, "local illumination with the basic OpenGL functions".
+pub fn s3_image_a(scene: &Scene, vp: Viewport) -> Result<Image, Error> {
+    render_lit(scene, vp, Terms::Full)
+}
+
+/// Paper S4 (§1.2 step 4, Fig. 4): image B, "ambient light only" (A5).
+pub fn s4_image_b(scene: &Scene, vp: Viewport) -> Result<Image, Error> {
+    render_lit(scene, vp, Terms::AmbientOnly)
+}
+
+/// Paper C1 (§1.2): the point is nearer the sun than what the SZ-buffer holds: `depth1 < depth2`.
+pub fn c1_nearer_than_sz(depth1: f32, depth2: f32) -> bool {
+    depth1 < depth2
+}
+
+/// Paper C2 (§1.2): the SZ-buffer holds the point's own polygon: `IDcolor1 = IDcolor2`.
+pub fn c2_same_idcolor(id1: u32, id2: u32) -> bool {
+    id1 == id2
+}
+
+/// Paper C3 (§1.2): the parallel projection `(x_w, y_w)` falls outside the
+/// `width × height` SZ-buffer (outside `[0, width) × [0, height)`).
+pub fn c3_outside_sz(x_w: f64, y_w: f64, width: u32, height: u32) -> bool {
+    !(x_w >= 0.0 && x_w < width as f64 && y_w >= 0.0 && y_w < height as f64)
+}
+
+/// Which of C1–C3 hold for one SC-buffer point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowTest {
+    /// C1 holds.
+    pub c1: bool,
+    /// C2 holds.
+    pub c2: bool,
+    /// C3 holds.
+    pub c3: bool,
+}
+
+/// Paper §1.2 shadow test: evaluate C1–C3 for world point `p` with IDcolor `id1`.
+/// When C3 holds there is no SZ texel, and C1, C2 are reported false.
+pub fn shadow_test(p: Vec3, id1: u32, sz: &SzBuffer) -> ShadowTest {
+    let (x_w, y_w, z_w) = gl::window_from_clip(sz.clip_from_world * p.extend(1.0), sz.viewport);
+    let vp = sz.viewport;
+    if c3_outside_sz(x_w, y_w, vp.width, vp.height) {
+        return ShadowTest {
+            c1: false,
+            c2: false,
+            c3: true,
+        };
+    }
+    let i = gl::image_index(math::floor64(x_w) as u32, math::floor64(y_w) as u32, vp);
+    let depth1 = z_w as f32;
+    ShadowTest {
+        c1: c1_nearer_than_sz(depth1, sz.depth[i]),
+        c2: c2_same_idcolor(id1, id_at(&sz.ids, i)),
+        c3: false,
+    }
+}
+
+/// Paper §1.2: a point is outside the shadow when C1, C2 or C3 holds.
+pub fn is_lit(t: ShadowTest) -> bool {
+    t.c1 || t.c2 || t.c3
+}
+
+/// The shadow mask: 255 where the SC-buffer's visible point is in shadow, 0
+/// where it is lit; sky pixels (IDcolor 0) are never shadowed (A6).
+pub fn shadow_mask(sc: &ScBuffer, sz: &SzBuffer) -> Vec<u8> {
+    (0..sc.position.len())
+        .map(|i| {
+            let id1 = id_at(&sc.ids, i);
+            if id1 == 0 || is_lit(shadow_test(sc.position[i], id1, sz)) {
+                0
+            } else {
+                255
+            }
+        })
+        .collect()
+}
+
+/// Paper S5 (§1.2 step 5, Fig. 5): B drawn over A through the shadow mask with
+/// tiny-skia (`BlendMode::SourceOver` of the opaque B, nearest filtering): a pixel takes B's
+/// colour where the mask is 255 and keeps A's where it is 0.
+pub fn s5_composite(a: &Pixmap, b: &Pixmap, mask: &[u8]) -> Result<Pixmap, Error> {
+    let size = IntSize::from_wh(a.width(), a.height())
+        .ok_or_else(|| Error::Degenerate(alloc::string::String::from("empty image")))?;
+    if b.width() != a.width()
+        || b.height() != a.height()
+        || mask.len() != (a.width() * a.height()) as usize
+    {
+        return Err(Error::Degenerate(alloc::string::String::from(
+            "images A, B and the shadow mask differ in size",
+        )));
+    }
+    let mask = Mask::from_vec(mask.to_vec(), size)
+        .ok_or_else(|| Error::Degenerate(alloc::string::String::from("shadow mask size")))?;
+    let mut out = a.clone();
+    let paint = PixmapPaint {
+        opacity: 1.0,
+        blend_mode: BlendMode::SourceOver,
+        quality: FilterQuality::Nearest,
+    };
+    out.draw_pixmap(0, 0, b.as_ref(), &paint, Transform::identity(), Some(&mask));
+    Ok(out)
+}
+
+/// The float counterpart of [`s5_composite`]: B where the mask is set, else A.
+pub fn composite_float(a: &Image, b: &Image, mask: &[u8]) -> Image {
+    Image {
+        width: a.width,
+        height: a.height,
+        rgb: a
+            .rgb
+            .iter()
+            .zip(&b.rgb)
+            .zip(mask)
+            .map(|((ca, cb), m)| if *m != 0 { *cb } else { *ca })
+            .collect(),
+    }
+}

@@ -1,0 +1,261 @@
+//! Stages: every intermediate result of a render as raw data, an 8-bit view
+//! and a digest (`spec/formats.md`), for other implementations to check
+//! against stage by stage.
+
+use crate::error::Error;
+use crate::gl::Viewport;
+use crate::scene::Scene;
+use crate::section1::{self, id_at, to_u8, Image};
+use crate::settings::Settings;
+use alloc::vec::Vec;
+use tiny_skia::Pixmap;
+
+/// FNV-1a 64 offset basis.
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+/// FNV-1a 64 prime.
+pub const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
+
+/// FNV-1a 64 of a byte string.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h = FNV_OFFSET;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(FNV_PRIME);
+    }
+    h
+}
+
+/// The lossless content of a stage.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StageData {
+    /// 8-bit channels (IDcolors as RGB, masks as one channel); written as PNG.
+    U8 {
+        /// Channels per pixel (1 or 3).
+        channels: u8,
+        /// Row-major, top row first, channels interleaved.
+        data: Vec<u8>,
+    },
+    /// 32-bit float channels; written as PFM.
+    F32 {
+        /// Channels per pixel (1 or 3).
+        channels: u8,
+        /// Row-major, top row first, channels interleaved.
+        data: Vec<f32>,
+    },
+}
+
+impl StageData {
+    /// The raw little-endian bytes the digest is taken over.
+    pub fn raw_bytes(&self) -> Vec<u8> {
+        match self {
+            StageData::U8 { data, .. } => data.clone(),
+            StageData::F32 { data, .. } => data.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        }
+    }
+
+    /// Channels per pixel.
+    pub fn channels(&self) -> u8 {
+        match self {
+            StageData::U8 { channels, .. } | StageData::F32 { channels, .. } => *channels,
+        }
+    }
+}
+
+/// One stage of a render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stage {
+    /// Stage name (`sz-id`, `final`, …): the stem of its files.
+    pub name: &'static str,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The lossless data.
+    pub data: StageData,
+    /// An 8-bit RGB view for people, row-major, top row first.
+    pub view: Vec<u8>,
+}
+
+impl Stage {
+    /// FNV-1a 64 of [`StageData::raw_bytes`].
+    pub fn digest(&self) -> u64 {
+        fnv1a64(&self.data.raw_bytes())
+    }
+}
+
+/// The 24-bit bijection used to colour ID views: multiply by an odd constant
+/// modulo 2^24, then xor the high half into the low. 0 stays 0 (no polygon
+/// stays black); neighbouring IDs get unrelated colours.
+pub fn id_view_color(id: u32) -> [u8; 3] {
+    let mut h = id.wrapping_mul(0x9E_37_79) & 0xFF_FFFF;
+    h ^= h >> 12;
+    [(h >> 16) as u8, (h >> 8) as u8, h as u8]
+}
+
+fn id_stage(name: &'static str, ids: &Pixmap) -> Stage {
+    let n = (ids.width() * ids.height()) as usize;
+    let mut data = Vec::with_capacity(n * 3);
+    let mut view = Vec::with_capacity(n * 3);
+    for i in 0..n {
+        let id = id_at(ids, i);
+        data.extend_from_slice(&[(id >> 16) as u8, (id >> 8) as u8, id as u8]);
+        view.extend_from_slice(&id_view_color(id));
+    }
+    Stage {
+        name,
+        width: ids.width(),
+        height: ids.height(),
+        data: StageData::U8 { channels: 3, data },
+        view,
+    }
+}
+
+fn image_stage(name: &'static str, img: &Image) -> Stage {
+    let data: Vec<f32> = img.rgb.iter().flatten().copied().collect();
+    let view = data.iter().map(|c| to_u8(*c)).collect();
+    Stage {
+        name,
+        width: img.width,
+        height: img.height,
+        data: StageData::F32 { channels: 3, data },
+        view,
+    }
+}
+
+fn pixmap_rgb(p: &Pixmap) -> Vec<u8> {
+    p.pixels()
+        .iter()
+        .flat_map(|c| [c.red(), c.green(), c.blue()])
+        .collect()
+}
+
+/// Every stage of a §1 render, in pipeline order.
+pub const SECTION1_STAGES: [&str; 8] = [
+    "sz-id",
+    "sz-depth",
+    "sc-id",
+    "sc-position",
+    "a",
+    "b",
+    "shadow-mask",
+    "final",
+];
+
+/// Render `scene` by §1 and return its eight stages in [`SECTION1_STAGES`] order.
+/// `progress(stage)` is called as each stage is finished (the command line
+/// times stages with it).
+pub fn render_section1(
+    scene: &Scene,
+    settings: &Settings,
+    progress: &mut dyn FnMut(&'static str),
+) -> Result<Vec<Stage>, Error> {
+    scene.validate()?;
+    let vp = Viewport {
+        width: settings.width,
+        height: settings.height,
+    };
+    let mut out = Vec::with_capacity(8);
+
+    let sz = section1::s1_sz_buffer(scene, settings.sz_size)?;
+    out.push(id_stage("sz-id", &sz.ids));
+    progress("sz-id");
+    out.push(Stage {
+        name: "sz-depth",
+        width: sz.viewport.width,
+        height: sz.viewport.height,
+        view: sz
+            .depth
+            .iter()
+            .flat_map(|d| {
+                let v = to_u8(1.0 - d);
+                [v, v, v]
+            })
+            .collect(),
+        data: StageData::F32 {
+            channels: 1,
+            data: sz.depth.clone(),
+        },
+    });
+    progress("sz-depth");
+
+    let sc = section1::s2_sc_buffer(scene, vp)?;
+    out.push(id_stage("sc-id", &sc.ids));
+    progress("sc-id");
+    let (lo, hi) = bounds(scene);
+    let span = hi - lo;
+    let mut pos_view = Vec::with_capacity(sc.position.len() * 3);
+    for (i, p) in sc.position.iter().enumerate() {
+        if id_at(&sc.ids, i) == 0 {
+            pos_view.extend_from_slice(&[0, 0, 0]);
+        } else {
+            let q = (*p - lo) / span;
+            pos_view.extend_from_slice(&[to_u8(q.x), to_u8(q.y), to_u8(q.z)]);
+        }
+    }
+    out.push(Stage {
+        name: "sc-position",
+        width: vp.width,
+        height: vp.height,
+        data: StageData::F32 {
+            channels: 3,
+            data: sc.position.iter().flat_map(|p| [p.x, p.y, p.z]).collect(),
+        },
+        view: pos_view,
+    });
+    progress("sc-position");
+
+    let a = section1::s3_image_a(scene, vp)?;
+    out.push(image_stage("a", &a));
+    progress("a");
+    let b = section1::s4_image_b(scene, vp)?;
+    out.push(image_stage("b", &b));
+    progress("b");
+
+    let mask = section1::shadow_mask(&sc, &sz);
+    out.push(Stage {
+        name: "shadow-mask",
+        width: vp.width,
+        height: vp.height,
+        view: mask.iter().flat_map(|m| [*m, *m, *m]).collect(),
+        data: StageData::U8 {
+            channels: 1,
+            data: mask.clone(),
+        },
+    });
+    progress("shadow-mask");
+
+    let fin = section1::s5_composite(&a.to_pixmap(), &b.to_pixmap(), &mask)?;
+    let rgb = pixmap_rgb(&fin);
+    out.push(Stage {
+        name: "final",
+        width: vp.width,
+        height: vp.height,
+        view: rgb.clone(),
+        data: StageData::U8 {
+            channels: 3,
+            data: rgb,
+        },
+    });
+    progress("final");
+    Ok(out)
+}
+
+/// Axis-aligned bounds of every vertex (for views); a zero span becomes 1.
+pub fn bounds(scene: &Scene) -> (glam::Vec3, glam::Vec3) {
+    let mut lo = glam::Vec3::splat(f32::INFINITY);
+    let mut hi = glam::Vec3::splat(f32::NEG_INFINITY);
+    for p in &scene.mesh.positions {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    if scene.mesh.positions.is_empty() {
+        return (glam::Vec3::ZERO, glam::Vec3::ONE);
+    }
+    let span = hi - lo;
+    let hi = glam::Vec3::new(
+        if span.x > 0.0 { hi.x } else { lo.x + 1.0 },
+        if span.y > 0.0 { hi.y } else { lo.y + 1.0 },
+        if span.z > 0.0 { hi.z } else { lo.z + 1.0 },
+    );
+    (lo, hi)
+}
