@@ -32,6 +32,13 @@ pub const LIGHT_UP_SWITCH: f32 = 0.999;
 /// (all vertices on one plane across or along the light), in world units.
 pub const SZ_MIN_HALF_EXTENT: f32 = 0.5;
 
+/// Relative margin added on every side of the fitted SZ box (A3): 2^-10 of
+/// its extent. It is far above the f32 rounding of the transform (about
+/// 2^-23 relative), which could otherwise push a bounding vertex outside the
+/// clip volume and clip the nearest polygon away; it costs 0.2 % of the
+/// buffer's resolution (`spec/decisions.md`, A3).
+pub const SZ_FIT_MARGIN: f32 = 1.0 / 1024.0;
+
 /// Paper A1: IDcolor of triangle `index`: the 24-bit RGB of `index + 1`
 /// (R the high byte). IDcolor 0 means "no polygon".
 pub fn idcolor_from_index(index: usize) -> Result<[u8; 3], Error> {
@@ -71,8 +78,8 @@ fn id_pixmap(width: u32, height: u32) -> Pixmap {
 /// The light looks along `d = −to_light`. Its basis is `r = normalize(d × up)`,
 /// `u = r × d`, with `up = +y` (or `+z` past [`LIGHT_UP_SWITCH`]). The extent
 /// on the light plane (along `r`, `u`) and the depth range (along `d`) are the
-/// exact bounds of every vertex of the scene, so every polygon lands inside
-/// the buffer; window depth `z_w = (p·d − min)/(max − min)` is the distance
+/// bounds of every vertex that a triangle uses, padded by [`SZ_FIT_MARGIN`],
+/// so every polygon lands inside the buffer; window depth `z_w = (p·d − min)/(max − min)` is the distance
 /// along the light from the nearest vertex's plane, scaled to `[0, 1]` (A2).
 pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
     let d = -scene.light.to_light;
@@ -86,14 +93,18 @@ pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
     let axes = [r, u, d];
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
-    for p in &scene.mesh.positions {
-        for k in 0..3 {
-            let c = axes[k].dot(*p);
-            lo[k] = lo[k].min(c);
-            hi[k] = hi[k].max(c);
+    // Bounds of the vertices that triangles use, in triangle order.
+    for tri in &scene.mesh.triangles {
+        for &v in &tri.v {
+            let p = scene.mesh.positions[v as usize];
+            for k in 0..3 {
+                let c = axes[k].dot(p);
+                lo[k] = lo[k].min(c);
+                hi[k] = hi[k].max(c);
+            }
         }
     }
-    if scene.mesh.positions.is_empty() {
+    if scene.mesh.triangles.is_empty() {
         lo = [0.0; 3];
         hi = [0.0; 3];
     }
@@ -103,6 +114,11 @@ pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
             lo[k] = mid - SZ_MIN_HALF_EXTENT;
             hi[k] = mid + SZ_MIN_HALF_EXTENT;
         }
+        // Pad so that rounding never puts a bounding vertex outside the clip
+        // volume (the nearest polygon would otherwise be clipped away).
+        let pad = (hi[k] - lo[k]) * SZ_FIT_MARGIN;
+        lo[k] -= pad;
+        hi[k] += pad;
     }
     // ndc_k = 2 (a_k · p − lo_k)/(hi_k − lo_k) − 1 for x, y, z; w = 1.
     let row = |k: usize| {

@@ -1,0 +1,766 @@
+//! Paper §1: S1–S5 and C1–C3 on tiny scenes whose answers are known in closed
+//! form (an independent f64 ray caster, Möller–Trumbore, in tests/common).
+
+mod common;
+
+use approx::assert_relative_eq;
+use common::*;
+use glam::{DVec3, DVec4, Vec2, Vec3, Vec4};
+use sylva::gl::Viewport;
+use sylva::rng::Pcg32;
+use sylva::scene::{Camera, Scene, Surface, Texture, MAX_TRIANGLES};
+use sylva::section1::*;
+use sylva::Error;
+use tiny_skia::{Pixmap, PremultipliedColorU8};
+
+/// The occluder: a horizontal triangle at height 1 over the ground.
+fn occluder(y: f32) -> [Vec3; 3] {
+    [
+        Vec3::new(-0.5, y, 0.5),
+        Vec3::new(0.7, y, 0.4),
+        Vec3::new(0.0, y, -0.6),
+    ]
+}
+
+fn oblique_camera() -> Camera {
+    Camera {
+        eye: Vec3::new(0.3, 5.0, 3.0),
+        target: Vec3::new(0.0, 0.0, -0.2),
+        up: Vec3::Y,
+        fovy_deg: 50.0,
+        near: 0.5,
+        far: 50.0,
+    }
+}
+
+/// Window coordinates (f64) of world point `p` under `m` in viewport `vp`.
+fn window(m: &glam::Mat4, p: DVec3, vp: Viewport) -> DVec3 {
+    let c = m.as_dmat4() * p.extend(1.0);
+    DVec3::new(
+        (c.x / c.w + 1.0) * 0.5 * vp.width as f64,
+        (c.y / c.w + 1.0) * 0.5 * vp.height as f64,
+        (c.z / c.w + 1.0) * 0.5,
+    )
+}
+
+/// Distance in window pixels from `(x, y)` to the nearest edge of any triangle.
+fn distance_to_any_edge(scene: &Scene, m: &glam::Mat4, vp: Viewport, x: f64, y: f64) -> f64 {
+    let mut best = f64::INFINITY;
+    for t in &scene.mesh.triangles {
+        let w: Vec<DVec3> =
+            t.v.iter()
+                .map(|&v| window(m, scene.mesh.positions[v as usize].as_dvec3(), vp))
+                .collect();
+        for k in 0..3 {
+            let (a, b) = (w[k], w[(k + 1) % 3]);
+            let p = DVec3::new(x, 0.0, y);
+            best = best.min(dist_to_segment_xz(
+                p,
+                DVec3::new(a.x, 0.0, a.y),
+                DVec3::new(b.x, 0.0, b.y),
+            ));
+        }
+    }
+    best
+}
+
+/// Pixels whose centre is closer than this to a triangle edge (in pixels) may
+/// go either way: vertices are snapped to 1/256 pixel.
+const EDGE_BAND_PX: f64 = 1.0 / 64.0;
+
+/// Paper S1 (§1.2 step 1): every SZ texel holds the IDcolor of the first
+/// polygon a light ray through its centre meets, and that hit's window depth.
+#[test]
+fn s1_sz_buffer_matches_ray_cast_from_the_sun() {
+    let scene = ground_scene(2.0, &[occluder(1.0)], 30.0, 60.0, oblique_camera());
+    let n = 64;
+    let sz = s1_sz_buffer(&scene, n).unwrap();
+    let inv = sz.clip_from_world.as_dmat4().inverse();
+    let (mut checked, mut hits) = (0, 0);
+    for row in 0..n {
+        for col in 0..n {
+            let (xw, yw) = (col as f64 + 0.5, (n - 1 - row) as f64 + 0.5);
+            if distance_to_any_edge(&scene, &sz.clip_from_world, sz.viewport, xw, yw) < EDGE_BAND_PX
+            {
+                continue;
+            }
+            let (xn, yn) = (xw / n as f64 * 2.0 - 1.0, yw / n as f64 * 2.0 - 1.0);
+            let p0 = inv * DVec4::new(xn, yn, -1.0, 1.0);
+            let p1 = inv * DVec4::new(xn, yn, 1.0, 1.0);
+            let (p0, p1) = (p0.truncate() / p0.w, p1.truncate() / p1.w);
+            let i = (row * n + col) as usize;
+            match cast(&scene, p0, p1 - p0) {
+                Some((tri, t)) => {
+                    assert_eq!(id_at(&sz.ids, i), tri as u32 + 1, "texel ({col}, {row})");
+                    // Window depth runs 0..1 from p0 to p1, so it is the ray parameter.
+                    // Tolerance: vertices snap to 1/256 texel and depth changes by
+                    // at most ~2/64 per texel here, so 2/64/256 ≈ 1.2e-4.
+                    assert!(
+                        (sz.depth[i] as f64 - t).abs() < 1.2e-4,
+                        "depth at ({col}, {row}): {} vs {t}",
+                        sz.depth[i]
+                    );
+                    hits += 1;
+                }
+                None => {
+                    assert_eq!(id_at(&sz.ids, i), 0);
+                    assert_eq!(sz.depth[i], 1.0);
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(
+        checked > 3500 && hits > 1000,
+        "checked {checked}, hits {hits}"
+    );
+}
+
+/// Paper A3: the light's parallel projection fits the scene's bounds padded by
+/// SZ_FIT_MARGIN = m on each side: the extreme vertices map to
+/// ±(1 − 2m/(1 + 2m)) on every axis.
+#[test]
+fn a3_sz_extent_fits_the_scene_bounds() {
+    let scene = ground_scene(2.0, &[occluder(1.0)], 30.0, 60.0, oblique_camera());
+    let m = light_clip_from_world(&scene);
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for p in &scene.mesh.positions {
+        let c = m * p.extend(1.0);
+        assert_eq!(c.w, 1.0);
+        lo = lo.min(c.truncate());
+        hi = hi.max(c.truncate());
+    }
+    let m_ = SZ_FIT_MARGIN as f64;
+    let edge = (1.0 - 2.0 * m_ / (1.0 + 2.0 * m_)) as f32;
+    for k in 0..3 {
+        assert_relative_eq!(lo[k], -edge, epsilon = 1e-5);
+        assert_relative_eq!(hi[k], edge, epsilon = 1e-5);
+    }
+    // Depth grows away from the sun: the occluder (nearer the sun) has smaller z.
+    let zo = (m * Vec4::new(0.0, 1.0, 0.0, 1.0)).z;
+    let zg = (m * Vec4::new(0.0, 0.0, 0.0, 1.0)).z;
+    assert!(zo < zg);
+}
+
+/// Paper S2 (§1.2 step 2): every SC pixel holds the IDcolor of the first
+/// polygon its ray meets and the world position of that point.
+#[test]
+fn s2_sc_buffer_matches_ray_cast_from_the_eye() {
+    let cam = oblique_camera();
+    let scene = ground_scene(2.0, &[occluder(1.0)], 30.0, 60.0, cam);
+    let vp = Viewport {
+        width: 48,
+        height: 36,
+    };
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    let m = cam.clip_from_world(48.0 / 36.0);
+    let (mut checked, mut hits) = (0, 0);
+    for row in 0..vp.height {
+        for col in 0..vp.width {
+            let (xw, yw) = (col as f64 + 0.5, (vp.height - 1 - row) as f64 + 0.5);
+            if distance_to_any_edge(&scene, &m, vp, xw, yw) < EDGE_BAND_PX {
+                continue;
+            }
+            let i = (row * vp.width + col) as usize;
+            let (o, d) = pixel_ray(&cam, vp.width, vp.height, col, row);
+            match cast(&scene, o, d) {
+                Some((tri, t)) => {
+                    assert_eq!(id_at(&sc.ids, i), tri as u32 + 1, "pixel ({col}, {row})");
+                    let p = o + d * t;
+                    let got = sc.position[i].as_dvec3();
+                    assert!(
+                        (got - p).length() < 2e-3,
+                        "position at ({col}, {row}): {got} vs {p}"
+                    );
+                    hits += 1;
+                }
+                None => assert_eq!(id_at(&sc.ids, i), 0),
+            }
+            checked += 1;
+        }
+    }
+    assert!(
+        checked > 1500 && hits > 500,
+        "checked {checked}, hits {hits}"
+    );
+}
+
+/// Paper S3 and S4 (§1.2 steps 3, 4): on an untextured ground lit by the sun
+/// at elevation 60°, n·L = sin 60°, so A = a(a_cs + a_cl) + d·sin 60°
+/// = 0.3 + 0.5·0.8660254 = 0.7330127 and B = 0.3 on every ground pixel; sky
+/// pixels keep the clear colour.
+#[test]
+fn s3_image_a_and_s4_image_b_by_hand() {
+    let cam = top_camera(6.0, 50.0);
+    let mut scene = ground_scene(2.0, &[], 0.0, 60.0, cam);
+    scene.surfaces[0].material = plain_material(1.0, 0.5);
+    let vp = Viewport {
+        width: 40,
+        height: 30,
+    };
+    let a = s3_image_a(&scene, vp).unwrap();
+    let b = s4_image_b(&scene, vp).unwrap();
+    let m = cam.clip_from_world(40.0 / 30.0);
+    let expected_a = 0.3 + 0.5 * (60.0f64).to_radians().sin();
+    let (mut ground, mut sky) = (0, 0);
+    for row in 0..vp.height {
+        for col in 0..vp.width {
+            let (xw, yw) = (col as f64 + 0.5, (vp.height - 1 - row) as f64 + 0.5);
+            if distance_to_any_edge(&scene, &m, vp, xw, yw) < EDGE_BAND_PX {
+                continue;
+            }
+            let i = (row * vp.width + col) as usize;
+            let (o, d) = pixel_ray(&cam, vp.width, vp.height, col, row);
+            if cast(&scene, o, d).is_some() {
+                for ch in 0..3 {
+                    assert_relative_eq!(a.rgb[i][ch] as f64, expected_a, epsilon = 1e-6);
+                    assert_relative_eq!(b.rgb[i][ch] as f64, 0.3, epsilon = 1e-6);
+                }
+                ground += 1;
+            } else {
+                assert_eq!(a.rgb[i], [0.5, 0.6, 0.7]);
+                assert_eq!(b.rgb[i], [0.5, 0.6, 0.7]);
+                sky += 1;
+            }
+        }
+    }
+    assert!(ground > 300 && sky > 100, "ground {ground}, sky {sky}");
+}
+
+/// Paper C1 (§1.2): strictly nearer the sun than the SZ depth.
+#[test]
+fn c1_depth1_less_than_depth2() {
+    assert!(c1_nearer_than_sz(0.3, 0.5));
+    assert!(!c1_nearer_than_sz(0.5, 0.5), "equal depths are not 'less'");
+    assert!(!c1_nearer_than_sz(0.6, 0.5));
+    assert!(
+        c1_nearer_than_sz(0.999_999, 1.0),
+        "an empty SZ texel (depth 1) lets nearer points through"
+    );
+}
+
+/// Paper C2 (§1.2): the same IDcolor.
+#[test]
+fn c2_same_idcolor_holds_only_for_equal_ids() {
+    assert!(c2_same_idcolor(7, 7));
+    assert!(!c2_same_idcolor(7, 8));
+    assert!(c2_same_idcolor(0xFF_FFFF, 0xFF_FFFF));
+}
+
+/// Paper C3 (§1.2): outside `[0, W) × [0, H)`; NaN counts as outside.
+#[test]
+fn c3_outside_the_sz_buffer() {
+    assert!(!c3_outside_sz(0.0, 0.0, 64, 64));
+    assert!(!c3_outside_sz(63.999, 63.999, 64, 64));
+    assert!(c3_outside_sz(64.0, 10.0, 64, 64));
+    assert!(c3_outside_sz(10.0, 64.0, 64, 64));
+    assert!(c3_outside_sz(-1e-9, 10.0, 64, 64));
+    assert!(c3_outside_sz(f64::NAN, 10.0, 64, 64));
+}
+
+#[test]
+fn is_lit_is_the_or_of_c1_c2_c3() {
+    for bits in 0..8u8 {
+        let t = ShadowTest {
+            c1: bits & 1 != 0,
+            c2: bits & 2 != 0,
+            c3: bits & 4 != 0,
+        };
+        assert_eq!(is_lit(t), bits != 0);
+    }
+}
+
+/// Ground points and whether the sun reaches them, by ray casting toward the
+/// sun against the occluders only (closed form), with their distance to the
+/// shadow's outline and to the ground seam, in metres.
+struct GroundPixel {
+    index: usize,
+    shadowed: bool,
+    margin: f64,
+}
+
+fn ground_pixels(scene: &Scene, vp: Viewport, occluders: &[[Vec3; 3]]) -> Vec<GroundPixel> {
+    let cam = scene.camera;
+    let m = cam.clip_from_world(vp.width as f32 / vp.height as f32);
+    let l = scene.light.to_light.as_dvec3();
+    let mut out = Vec::new();
+    for row in 0..vp.height {
+        for col in 0..vp.width {
+            let (xw, yw) = (col as f64 + 0.5, (vp.height - 1 - row) as f64 + 0.5);
+            if distance_to_any_edge(scene, &m, vp, xw, yw) < EDGE_BAND_PX {
+                continue;
+            }
+            let (o, d) = pixel_ray(&cam, vp.width, vp.height, col, row);
+            let Some((tri, t)) = cast(scene, o, d) else {
+                continue;
+            };
+            if tri >= 2 {
+                continue; // not ground
+            }
+            let q = o + d * t;
+            let mut shadowed = false;
+            let mut margin = f64::INFINITY;
+            for occ in occluders {
+                let v: Vec<DVec3> = occ.iter().map(|p| p.as_dvec3()).collect();
+                if ray_triangle(q, l, v[0], v[1], v[2]).is_some() {
+                    shadowed = true;
+                }
+                let s: Vec<DVec3> = v.iter().map(|p| *p - l * (p.y / l.y)).collect();
+                for k in 0..3 {
+                    if (s[k] - s[(k + 1) % 3]).length() > 1e-12 {
+                        margin = margin.min(dist_to_segment_xz(q, s[k], s[(k + 1) % 3]));
+                    }
+                }
+            }
+            let h = 2.0;
+            let seam = dist_to_segment_xz(q, DVec3::new(-h, 0.0, h), DVec3::new(h, 0.0, -h));
+            out.push(GroundPixel {
+                index: (row * vp.width + col) as usize,
+                shadowed,
+                margin: margin.min(seam),
+            });
+        }
+    }
+    out
+}
+
+/// World size of one SZ texel along the ground (the larger light-plane
+/// extent over the resolution, stretched by 1/sin(elevation)).
+fn sz_texel_on_ground(sz: &SzBuffer, elevation_deg: f64) -> f64 {
+    let m = sz.clip_from_world.as_dmat4();
+    let sx = 2.0 / m.row(0).truncate().length() / sz.viewport.width as f64;
+    let sy = 2.0 / m.row(1).truncate().length() / sz.viewport.height as f64;
+    sx.max(sy) / elevation_deg.to_radians().sin()
+}
+
+/// Paper S5 with C1–C3 (§1.2 step 5): the shadow mask of a triangle over a
+/// ground quad equals the closed-form shadow (a ray toward the sun meets the
+/// triangle) at every ground pixel farther than two SZ texels from the
+/// shadow's outline or the ground's seam. Sky pixels are never shadowed (A6).
+#[test]
+fn shadow_mask_matches_closed_form_shadow() {
+    let occ = [occluder(1.0)];
+    let scene = ground_scene(2.0, &occ, -110.0, 60.0, oblique_camera());
+    let vp = Viewport {
+        width: 96,
+        height: 72,
+    };
+    let sz = s1_sz_buffer(&scene, 256).unwrap();
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    let mask = shadow_mask(&sc, &sz);
+    let band = 2.0 * sz_texel_on_ground(&sz, 60.0);
+    let (mut shadowed, mut lit, mut banded) = (0, 0, 0);
+    for g in ground_pixels(&scene, vp, &occ) {
+        if g.margin < band {
+            banded += 1;
+            continue;
+        }
+        assert_eq!(
+            mask[g.index] == 255,
+            g.shadowed,
+            "pixel {} margin {}",
+            g.index,
+            g.margin
+        );
+        if g.shadowed {
+            shadowed += 1
+        } else {
+            lit += 1
+        }
+    }
+    assert!(
+        shadowed > 50 && lit > 1500,
+        "shadowed {shadowed}, lit {lit}, in band {banded}"
+    );
+    for i in 0..mask.len() {
+        if id_at(&sc.ids, i) == 0 {
+            assert_eq!(mask[i], 0, "sky pixel {i} shadowed (A6)");
+        }
+    }
+}
+
+/// Each of C1, C2, C3 alone decides some pixel of a real render: a lit pixel
+/// where only that condition holds, confirmed lit by the closed form.
+#[test]
+fn each_condition_alone_decides_some_pixel() {
+    let occ = [occluder(1.0)];
+    let scene = ground_scene(2.0, &occ, 30.0, 60.0, oblique_camera());
+    let vp = Viewport {
+        width: 96,
+        height: 72,
+    };
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    let l = scene.light.to_light.as_dvec3();
+    let sun_reaches = |p: Vec3| cast(&scene, p.as_dvec3() + l * 1e-6, l).is_none();
+    // C1 alone and C2 alone, with the SZ-buffer of the whole scene.
+    let sz = s1_sz_buffer(&scene, 256).unwrap();
+    let (mut c1_alone, mut c2_alone) = (0, 0);
+    for i in 0..sc.position.len() {
+        let id = id_at(&sc.ids, i);
+        if id == 0 {
+            continue;
+        }
+        let t = shadow_test(sc.position[i], id, &sz);
+        if t == (ShadowTest {
+            c1: true,
+            c2: false,
+            c3: false,
+        }) && sun_reaches(sc.position[i])
+        {
+            c1_alone += 1;
+        }
+        if t == (ShadowTest {
+            c1: false,
+            c2: true,
+            c3: false,
+        }) && sun_reaches(sc.position[i])
+        {
+            c2_alone += 1;
+        }
+    }
+    assert!(
+        c1_alone > 0 && c2_alone > 0,
+        "C1 alone {c1_alone}, C2 alone {c2_alone}"
+    );
+    // C3 alone: an SZ-buffer that covers only the occluder; ground points
+    // whose projection falls outside it are lit by C3.
+    let mut small = scene.clone();
+    small.mesh.triangles.drain(0..2);
+    let sz_small = s1_sz_buffer(&small, 64).unwrap();
+    let mut c3_alone = 0;
+    for i in 0..sc.position.len() {
+        let id = id_at(&sc.ids, i);
+        if id == 0 {
+            continue;
+        }
+        let t = shadow_test(sc.position[i], id, &sz_small);
+        if t == (ShadowTest {
+            c1: false,
+            c2: false,
+            c3: true,
+        }) {
+            assert!(is_lit(t));
+            assert!(sun_reaches(sc.position[i]));
+            c3_alone += 1;
+        }
+    }
+    assert!(c3_alone > 100, "C3 alone {c3_alone}");
+}
+
+fn random_pixmap(w: u32, h: u32, rng: &mut Pcg32) -> Pixmap {
+    let mut p = Pixmap::new(w, h).unwrap();
+    for px in p.pixels_mut() {
+        let v = rng.next_u32();
+        *px =
+            PremultipliedColorU8::from_rgba(v as u8, (v >> 8) as u8, (v >> 16) as u8, 255).unwrap();
+    }
+    p
+}
+
+/// Paper S5 (§1.2 step 5): tiny-skia's masked draw of B over A takes B's pixel
+/// exactly where the mask is 255 and keeps A's exactly where it is 0, for
+/// random images of several sizes (sizes around tiny-skia's 16-pixel chunks).
+#[test]
+fn s5_composite_selects_b_exactly_where_shadowed() {
+    let mut rng = Pcg32::seeded(3);
+    for (w, h) in [(1u32, 1u32), (15, 2), (17, 3), (64, 4), (161, 121)] {
+        let a = random_pixmap(w, h, &mut rng);
+        let b = random_pixmap(w, h, &mut rng);
+        let mask: Vec<u8> = (0..w * h)
+            .map(|_| if rng.next_u32() % 3 == 0 { 255 } else { 0 })
+            .collect();
+        let f = s5_composite(&a, &b, &mask).unwrap();
+        for i in 0..(w * h) as usize {
+            let want = if mask[i] == 255 {
+                b.pixels()[i]
+            } else {
+                a.pixels()[i]
+            };
+            assert_eq!(f.pixels()[i], want, "{w}x{h} pixel {i}");
+        }
+    }
+    // Mismatched sizes are an error, not a panic.
+    let a = Pixmap::new(4, 4).unwrap();
+    let b = Pixmap::new(4, 5).unwrap();
+    assert!(s5_composite(&a, &b, &[0; 16]).is_err());
+}
+
+/// Alpha-tested leaves (A4): a quad textured with a 2×2 checker of alpha
+/// (opaque where ⌊2s⌋ + ⌊2t⌋ is even) under an overhead sun: SZ texels under
+/// opaque cells hold the quad, under transparent cells the ground, so the
+/// cut-out shape is the shadow's shape.
+#[test]
+fn alpha_test_shapes_the_sz_buffer() {
+    let mut scene = ground_scene(2.0, &[], 0.0, 90.0, top_camera(6.0, 50.0));
+    let m = &mut scene.mesh;
+    let y = 1.0;
+    let a = m.vertex(Vec3::new(-1.0, y, 1.0), Vec3::Y, Vec2::new(0.0, 0.0));
+    let b = m.vertex(Vec3::new(1.0, y, 1.0), Vec3::Y, Vec2::new(1.0, 0.0));
+    let c = m.vertex(Vec3::new(1.0, y, -1.0), Vec3::Y, Vec2::new(1.0, 1.0));
+    let d = m.vertex(Vec3::new(-1.0, y, -1.0), Vec3::Y, Vec2::new(0.0, 1.0));
+    m.triangle(a, b, c, 1);
+    m.triangle(a, c, d, 1);
+    scene.textures.push(Texture {
+        width: 2,
+        height: 2,
+        texels: vec![
+            [0, 255, 0, 255],
+            [0, 255, 0, 0],
+            [0, 255, 0, 0],
+            [0, 255, 0, 255],
+        ],
+    });
+    scene.surfaces.push(Surface {
+        name: "checker".into(),
+        material: plain_material(1.0, 1.0),
+        texture: Some(0),
+        alpha_test: true,
+    });
+    let n = 64;
+    let sz = s1_sz_buffer(&scene, n).unwrap();
+    let inv = sz.clip_from_world.as_dmat4().inverse();
+    let (mut opaque, mut clear) = (0, 0);
+    for row in 0..n {
+        for col in 0..n {
+            let (xw, yw) = (col as f64 + 0.5, (n - 1 - row) as f64 + 0.5);
+            let p = inv
+                * DVec4::new(
+                    xw / n as f64 * 2.0 - 1.0,
+                    yw / n as f64 * 2.0 - 1.0,
+                    0.0,
+                    1.0,
+                );
+            let (x, z) = (p.x / p.w, p.z / p.w);
+            // uv of the quad: s = (x + 1)/2, t = (1 - z)/2.
+            let (s, t) = ((x + 1.0) / 2.0, (1.0 - z) / 2.0);
+            let near_cell_edge = [s, t]
+                .iter()
+                .any(|v| ((v * 2.0) - (v * 2.0).round()).abs() < 0.05);
+            if !(0.0..1.0).contains(&s) || !(0.0..1.0).contains(&t) || near_cell_edge {
+                continue;
+            }
+            let id = id_at(&sz.ids, (row * n + col) as usize);
+            if ((s * 2.0).floor() as i32 + (t * 2.0).floor() as i32) % 2 == 0 {
+                assert!(
+                    id == 3 || id == 4,
+                    "texel ({col}, {row}) under an opaque cell holds {id}"
+                );
+                opaque += 1;
+            } else {
+                assert!(
+                    id == 1 || id == 2,
+                    "texel ({col}, {row}) under a clear cell holds {id}"
+                );
+                clear += 1;
+            }
+        }
+    }
+    assert!(
+        opaque > 200 && clear > 200,
+        "opaque {opaque}, clear {clear}"
+    );
+}
+
+/// Extreme: the sun grazing the ground (elevation 1°). A low occluder
+/// (height 0.02) casts a shadow 0.02/tan 1° ≈ 1.15 m long; away from the
+/// outline and the seam the mask still matches the closed form, and nothing
+/// is NaN.
+#[test]
+fn extreme_sun_grazing_the_ground() {
+    let occ = [occluder(0.02)];
+    let scene = ground_scene(2.0, &occ, -110.0, 1.0, oblique_camera());
+    let vp = Viewport {
+        width: 96,
+        height: 72,
+    };
+    let sz = s1_sz_buffer(&scene, 4096).unwrap();
+    assert!(sz.depth.iter().all(|d| d.is_finite()));
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    let mask = shadow_mask(&sc, &sz);
+    let band = 2.0 * sz_texel_on_ground(&sz, 1.0);
+    let (mut shadowed, mut lit) = (0, 0);
+    for g in ground_pixels(&scene, vp, &occ) {
+        if g.margin < band {
+            continue;
+        }
+        assert_eq!(
+            mask[g.index] == 255,
+            g.shadowed,
+            "pixel {} margin {}",
+            g.index,
+            g.margin
+        );
+        if g.shadowed {
+            shadowed += 1
+        } else {
+            lit += 1
+        }
+    }
+    assert!(shadowed > 20 && lit > 500, "shadowed {shadowed}, lit {lit}");
+}
+
+/// Extreme: a triangle edge-on to the sun (vertical, sun at the zenith) has
+/// no area in the SZ-buffer: it casts no shadow, and its own pixels are lit
+/// by C1 (nearer the sun than the ground behind it in the SZ-buffer).
+/// Seen edge-on from the eye (the top camera lies in its plane) it has no
+/// SC pixels at all.
+#[test]
+fn extreme_triangles_edge_on_to_the_sun_and_to_the_eye() {
+    let wall = [
+        Vec3::new(0.0, 0.2, -0.5),
+        Vec3::new(0.0, 0.2, 0.5),
+        Vec3::new(0.0, 1.0, 0.0),
+    ];
+    let side_camera = Camera {
+        eye: Vec3::new(3.0, 2.5, 3.0),
+        ..oblique_camera()
+    };
+    let scene = ground_scene(2.0, &[wall], 0.0, 90.0, side_camera);
+    let sz = s1_sz_buffer(&scene, 128).unwrap();
+    assert!(
+        (0..128 * 128).all(|i| id_at(&sz.ids, i) != 3),
+        "edge-on triangle rasterized in SZ"
+    );
+    let vp = Viewport {
+        width: 96,
+        height: 72,
+    };
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    let mut wall_pixels = 0;
+    for i in 0..sc.position.len() {
+        if id_at(&sc.ids, i) == 3 {
+            let t = shadow_test(sc.position[i], 3, &sz);
+            assert!(t.c1 && !t.c2, "wall pixel {i}: {t:?}");
+            wall_pixels += 1;
+        }
+    }
+    assert!(wall_pixels > 20, "wall pixels {wall_pixels}");
+    let top = ground_scene(2.0, &[wall], 0.0, 90.0, top_camera(6.0, 50.0));
+    let sc_top = s2_sc_buffer(&top, vp).unwrap();
+    assert!((0..sc_top.position.len()).all(|i| id_at(&sc_top.ids, i) != 3));
+}
+
+/// Extreme: depth ties. Two identical occluders (IDs 3, 4): under GL_LESS the
+/// first drawn keeps every tied fragment in both buffers, the second never
+/// appears, and the occluder's own pixels are lit by C2.
+#[test]
+fn extreme_depth_ties_keep_the_first_polygon() {
+    let scene = ground_scene(
+        2.0,
+        &[occluder(1.0), occluder(1.0)],
+        30.0,
+        60.0,
+        oblique_camera(),
+    );
+    let sz = s1_sz_buffer(&scene, 128).unwrap();
+    let vp = Viewport {
+        width: 96,
+        height: 72,
+    };
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    assert!((0..128 * 128).any(|i| id_at(&sz.ids, i) == 3));
+    assert!((0..128 * 128).all(|i| id_at(&sz.ids, i) != 4));
+    let mut seen = 0;
+    for i in 0..sc.position.len() {
+        let id = id_at(&sc.ids, i);
+        assert_ne!(id, 4);
+        if id == 3 {
+            seen += 1;
+        }
+    }
+    assert!(seen > 50);
+    let mask = shadow_mask(&sc, &sz);
+    let interior_lit = (0..sc.position.len())
+        .filter(|&i| id_at(&sc.ids, i) == 3 && mask[i] == 0)
+        .count();
+    assert!(
+        interior_lit as f64 > 0.9 * seen as f64,
+        "occluder lit at {interior_lit} of {seen} pixels"
+    );
+}
+
+/// Extreme: degenerate triangles (collinear, coincident) render nothing and break nothing.
+#[test]
+fn extreme_degenerate_triangles() {
+    let line = [
+        Vec3::new(-1.0, 0.5, 0.0),
+        Vec3::new(0.0, 0.5, 0.0),
+        Vec3::new(1.0, 0.5, 0.0),
+    ];
+    let point = [Vec3::new(0.2, 0.7, 0.1); 3];
+    let scene = ground_scene(2.0, &[line, point], 30.0, 60.0, oblique_camera());
+    let sz = s1_sz_buffer(&scene, 128).unwrap();
+    let sc = s2_sc_buffer(
+        &scene,
+        Viewport {
+            width: 64,
+            height: 48,
+        },
+    )
+    .unwrap();
+    assert!((0..128 * 128).all(|i| id_at(&sz.ids, i) <= 2));
+    assert!((0..64 * 48).all(|i| id_at(&sc.ids, i) <= 2));
+    let mask = shadow_mask(&sc, &sz);
+    assert!(mask.iter().all(|&m| m == 0 || m == 255));
+}
+
+/// Paper A1: IDcolor i+1 as 24-bit RGB, R high; 0 is "no polygon"; the last
+/// index that fits is 2^24 − 2 (IDcolor 0xFFFFFF).
+#[test]
+fn a1_idcolors_at_the_24_bit_limit() {
+    assert_eq!(idcolor_from_index(0).unwrap(), [0, 0, 1]);
+    assert_eq!(idcolor_from_index(255).unwrap(), [0, 1, 0]);
+    assert_eq!(idcolor_from_index(0x12_3455).unwrap(), [0x12, 0x34, 0x56]);
+    assert_eq!(
+        idcolor_from_index(MAX_TRIANGLES - 1).unwrap(),
+        [255, 255, 255]
+    );
+    assert_eq!(
+        idcolor_from_index(MAX_TRIANGLES),
+        Err(Error::TooManyTriangles(MAX_TRIANGLES + 1))
+    );
+    assert_eq!(id_from_idcolor([255, 255, 255]), 0xFF_FFFF);
+    assert_eq!(id_from_idcolor([0, 0, 0]), 0);
+    for i in [0usize, 1, 254, 255, 256, 65_535, 65_536, MAX_TRIANGLES - 1] {
+        assert_eq!(
+            id_from_idcolor(idcolor_from_index(i).unwrap()),
+            i as u32 + 1
+        );
+    }
+}
+
+/// Paper A1: a scene of 2^24 triangles (one more than IDcolors name) is refused
+/// before any rendering, with an error naming the count.
+#[test]
+fn a1_too_many_triangles_is_an_error() {
+    let mut scene = ground_scene(2.0, &[], 30.0, 60.0, oblique_camera());
+    let t = scene.mesh.triangles[0];
+    scene.mesh.triangles.resize(MAX_TRIANGLES + 1, t);
+    let err = s1_sz_buffer(&scene, 4).unwrap_err();
+    assert_eq!(err, Error::TooManyTriangles(MAX_TRIANGLES + 1));
+    assert!(err.to_string().contains("16777216"));
+    scene.mesh.triangles.truncate(MAX_TRIANGLES);
+    assert!(scene.validate().is_ok());
+}
+
+/// Bad geometry is an error, not a panic.
+#[test]
+fn bad_scenes_are_errors() {
+    let mut s = ground_scene(2.0, &[], 30.0, 60.0, oblique_camera());
+    s.mesh.positions[0].x = f32::NAN;
+    assert!(matches!(s.validate(), Err(Error::Degenerate(_))));
+    let mut s = ground_scene(2.0, &[], 30.0, 60.0, oblique_camera());
+    s.camera.target = s.camera.eye;
+    assert!(s
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("eye equals its target"));
+    let mut s = ground_scene(2.0, &[], 30.0, 60.0, oblique_camera());
+    s.camera.fovy_deg = 180.0;
+    assert!(s.validate().is_err());
+    let mut s = ground_scene(2.0, &[], 30.0, 60.0, oblique_camera());
+    s.mesh.triangles[0].v[0] = 99;
+    assert!(s.validate().is_err());
+}
