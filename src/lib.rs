@@ -15,6 +15,19 @@
 //! and build (`spec/determinism.md`): all floating point is scalar IEEE-754,
 //! every transcendental goes through [`math`] (libm), every random choice
 //! through [`rng::Pcg32`].
+//!
+//! ```
+//! use sylva::{scenes, settings::Settings, stages::render_section1};
+//! let mut s = Settings::default();
+//! s.apply("width", "32").unwrap();
+//! s.apply("height", "24").unwrap();
+//! s.apply("sz-size", "64").unwrap();
+//! let scene = scenes::build("broadleaf", &s).unwrap();
+//! let stages = render_section1(&scene, &s, &mut |_| {}).unwrap();
+//! let again = render_section1(&scene, &s, &mut |_| {}).unwrap();
+//! assert_eq!(stages.len(), 8);
+//! assert!(stages.iter().zip(&again).all(|(a, b)| a.digest() == b.digest()));
+//! ```
 
 #![no_std]
 #![forbid(unsafe_code)]

@@ -13,6 +13,13 @@ pub const PCG32_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
 pub const DEFAULT_STREAM: u64 = 54;
 
 /// A PCG32 generator (64-bit state, odd increment).
+///
+/// ```
+/// // The published demo of the PCG minimal C edition.
+/// let mut r = sylva::rng::Pcg32::new(42, 54);
+/// assert_eq!(r.next_u32(), 0xa15c02b7);
+/// assert_eq!(r.next_u32(), 0x7b47f409);
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Pcg32 {
     state: u64,

@@ -1,0 +1,185 @@
+//! The `sylva` command line: scenes, render, errors with exit code 2.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn sylva(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sylva"))
+        .args(args)
+        .output()
+        .expect("run sylva")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sylva-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn scenes_lists_the_built_in_scenes() {
+    let o = sylva(&["scenes"]);
+    assert!(o.status.success());
+    assert_eq!(String::from_utf8_lossy(&o.stdout), "broadleaf\n");
+}
+
+#[test]
+fn render_writes_every_stage_and_the_manifest() {
+    let dir = temp_dir("render");
+    let o = sylva(&[
+        "render",
+        "broadleaf",
+        "--out",
+        dir.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "48",
+        "--set",
+        "sz-size=128",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let scene_dir = dir.join("broadleaf");
+    for stage in sylva::stages::SECTION1_STAGES {
+        assert!(
+            scene_dir.join(format!("{stage}.png")).is_file(),
+            "{stage}.png missing"
+        );
+    }
+    for lossless in [
+        "sz-id.ids.png",
+        "sz-depth.pfm",
+        "sc-id.ids.png",
+        "sc-position.pfm",
+        "a.pfm",
+        "b.pfm",
+    ] {
+        assert!(scene_dir.join(lossless).is_file(), "{lossless} missing");
+    }
+    let manifest = std::fs::read_to_string(scene_dir.join("manifest.json")).unwrap();
+    assert!(manifest.contains("\"scene\": \"broadleaf\""));
+    assert!(manifest.contains("\"width\": 64"));
+    assert!(manifest.contains("\"sz-size\": \"128\""));
+    assert_eq!(manifest.matches("\"digest\": \"").count(), 8);
+    assert!(stderr(&o).contains("final"), "no progress on stderr");
+    // The lossless dumps read back to the stage data: the PFM of image A
+    // holds 64·48·3 floats, all within [0, 1].
+    let (w, h, c, data) =
+        sylva::output::decode_pfm(&std::fs::read(scene_dir.join("a.pfm")).unwrap()).unwrap();
+    assert_eq!((w, h, c, data.len()), (64, 48, 3, 64 * 48 * 3));
+    assert!(data.iter().all(|v| (0.0..=1.0).contains(v)));
+    // No temporary folder is left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(leftovers, vec![std::ffi::OsString::from("broadleaf")]);
+}
+
+fn digests_of(dir: &Path) -> Vec<String> {
+    let m = std::fs::read_to_string(dir.join("broadleaf/manifest.json")).unwrap();
+    m.split("\"digest\": \"")
+        .skip(1)
+        .map(|s| s[..16].to_string())
+        .collect()
+}
+
+#[test]
+fn two_command_line_renders_give_identical_digests() {
+    let (a, b) = (temp_dir("twice-a"), temp_dir("twice-b"));
+    for d in [&a, &b] {
+        let o = sylva(&[
+            "render",
+            "--all",
+            "--out",
+            d.to_str().unwrap(),
+            "--width",
+            "48",
+            "--height",
+            "36",
+            "--set",
+            "sz-size=96",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(digests_of(&a), digests_of(&b));
+    assert_eq!(digests_of(&a).len(), 8);
+}
+
+/// Every bad invocation: one line naming the problem on stderr, exit code 2, nothing written.
+#[test]
+fn bad_input_exits_2_with_a_clear_error_and_writes_nothing() {
+    let dir = temp_dir("bad");
+    let out = dir.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["render", "oak-forest", "--out", out],
+            "unknown scene 'oak-forest'",
+        ),
+        (
+            &["render", "broadleaf", "--out", out, "--set", "colour=red"],
+            "unknown setting 'colour'",
+        ),
+        (
+            &["render", "broadleaf", "--out", out, "--set", "sz-size=0"],
+            "setting 'sz-size'",
+        ),
+        (
+            &["render", "broadleaf", "--out", out, "--width", "99999"],
+            "setting 'width'",
+        ),
+        (
+            &[
+                "render",
+                "broadleaf",
+                "--out",
+                out,
+                "--set",
+                "sun-elevation=NaN",
+            ],
+            "not finite",
+        ),
+        (
+            &[
+                "render",
+                "broadleaf",
+                "--out",
+                out,
+                "--set",
+                "sun-elevation=-5",
+            ],
+            "horizon",
+        ),
+        (
+            &["render", "broadleaf", "--out", out, "--set", "seed"],
+            "KEY=VALUE",
+        ),
+        (
+            &["render", "broadleaf", "--out", out, "--frobnicate"],
+            "unknown option",
+        ),
+        (&["render", "--out", out], "no scene"),
+        (&["paint"], "unknown command 'paint'"),
+        (&[], "usage"),
+    ];
+    for (args, needle) in cases {
+        let o = sylva(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = stderr(&o);
+        assert!(
+            e.contains(needle),
+            "{args:?}: stderr {e:?} lacks {needle:?}"
+        );
+        assert!(!e.contains("panicked"), "{args:?} panicked");
+    }
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "bad input wrote files"
+    );
+}

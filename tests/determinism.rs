@@ -1,0 +1,62 @@
+//! The determinism contract (spec/determinism.md): the same scene and settings
+//! give the same digests on every run; the seed changes what it should.
+
+use sylva::scenes;
+use sylva::settings::Settings;
+use sylva::stages::render_section1;
+
+fn digests(s: &Settings) -> Vec<(&'static str, u64)> {
+    let scene = scenes::build("broadleaf", s).unwrap();
+    render_section1(&scene, s, &mut |_| {})
+        .unwrap()
+        .iter()
+        .map(|st| (st.name, st.digest()))
+        .collect()
+}
+
+fn small() -> Settings {
+    let mut s = Settings::default();
+    s.apply("width", "120").unwrap();
+    s.apply("height", "90").unwrap();
+    s.apply("sz-size", "256").unwrap();
+    s
+}
+
+#[test]
+fn two_renders_give_identical_digests() {
+    let s = small();
+    let a = digests(&s);
+    let b = digests(&s);
+    assert_eq!(a, b);
+    assert_eq!(a.len(), 8);
+}
+
+#[test]
+fn building_a_scene_twice_gives_the_same_scene() {
+    let s = small();
+    assert_eq!(
+        scenes::build("broadleaf", &s).unwrap(),
+        scenes::build("broadleaf", &s).unwrap()
+    );
+}
+
+#[test]
+fn the_seed_changes_the_tree_and_every_stage() {
+    let a = digests(&small());
+    let mut s = small();
+    s.apply("seed", "2").unwrap();
+    let b = digests(&s);
+    for (x, y) in a.iter().zip(&b) {
+        assert_ne!(x.1, y.1, "stage {} did not change with the seed", x.0);
+    }
+}
+
+/// FNV-1a 64 reference values (the published test vectors of the FNV authors):
+/// "" → cbf29ce484222325, "a" → af63dc4c8601ec8c, "foobar" → 85944171f73967e8.
+#[test]
+fn fnv1a64_reference_values() {
+    use sylva::stages::fnv1a64;
+    assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+    assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+    assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+}

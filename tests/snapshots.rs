@@ -1,0 +1,76 @@
+//! Snapshots of every §1 stage of `broadleaf` at 160×120 (SZ-buffer 512²):
+//! a text summary (size, per-channel min/max/mean, digest) and the PNG view,
+//! stored in the top-level `snapshots/` folder. A changed snapshot is a
+//! decision: review the image, then say why in the commit message.
+
+use std::fmt::Write as _;
+use sylva::scenes;
+use sylva::settings::Settings;
+use sylva::stages::{render_section1, Stage, StageData, SECTION1_STAGES};
+
+fn settings() -> Settings {
+    let mut s = Settings::default();
+    s.apply("width", "160").unwrap();
+    s.apply("height", "120").unwrap();
+    s.apply("sz-size", "512").unwrap();
+    s
+}
+
+fn summary(st: &Stage) -> String {
+    let mut out = String::new();
+    let c = st.data.channels() as usize;
+    let (kind, values): (&str, Vec<f64>) = match &st.data {
+        StageData::U8 { data, .. } => ("u8", data.iter().map(|v| *v as f64).collect()),
+        StageData::F32 { data, .. } => ("f32", data.iter().map(|v| *v as f64).collect()),
+    };
+    let _ = writeln!(out, "stage: {}", st.name);
+    let _ = writeln!(out, "size: {}x{}", st.width, st.height);
+    let _ = writeln!(out, "type: {kind} x{c}");
+    for ch in 0..c {
+        let vals: Vec<f64> = values.iter().skip(ch).step_by(c).copied().collect();
+        let min = vals.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+        let _ = writeln!(
+            out,
+            "channel {ch}: min {min:.6} max {max:.6} mean {mean:.6}"
+        );
+    }
+    let _ = writeln!(out, "digest: {:016x}", st.digest());
+    out
+}
+
+fn png(st: &Stage) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    let enc = image::codecs::png::PngEncoder::new(&mut bytes);
+    image::ImageEncoder::write_image(
+        enc,
+        &st.view,
+        st.width,
+        st.height,
+        image::ExtendedColorType::Rgb8,
+    )
+    .unwrap();
+    bytes
+}
+
+#[test]
+fn broadleaf_every_stage() {
+    let s = settings();
+    let scene = scenes::build("broadleaf", &s).unwrap();
+    let stages = render_section1(&scene, &s, &mut |_| {}).unwrap();
+    assert_eq!(
+        stages.iter().map(|st| st.name).collect::<Vec<_>>(),
+        SECTION1_STAGES
+    );
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.set_omit_expression(true);
+    settings.bind(|| {
+        for st in &stages {
+            insta::assert_snapshot!(format!("broadleaf-{}", st.name), summary(st));
+            insta::assert_binary_snapshot!(&format!("broadleaf-{}-view.png", st.name), png(st));
+        }
+    });
+}
