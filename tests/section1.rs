@@ -186,12 +186,13 @@ fn s2_sc_buffer_matches_ray_cast_from_the_eye() {
     );
 }
 
-/// Paper S3 and S4 (§1.2 steps 3, 4): on an untextured ground lit by the sun
-/// at elevation 60°, n·L = sin 60°, so A = a(a_cs + a_cl) + d·sin 60°
-/// = 0.3 + 0.5·0.8660254 = 0.7330127 and B = 0.3 on every ground pixel; sky
-/// pixels keep the clear colour.
-#[test]
-fn s3_image_a_and_s4_image_b_by_hand() {
+/// Renders the untextured ground of `lit_ground_case` by `render` and checks
+/// every ground pixel against `expected` and every sky pixel against the
+/// clear colour; returns (ground, sky) pixel counts.
+fn check_flat_ground(
+    render: fn(&Scene, Viewport) -> Result<Image, Error>,
+    expected: f64,
+) -> (u32, u32) {
     let cam = top_camera(6.0, 50.0);
     let mut scene = ground_scene(2.0, &[], 0.0, 60.0, cam);
     scene.surfaces[0].material = plain_material(1.0, 0.5);
@@ -199,10 +200,8 @@ fn s3_image_a_and_s4_image_b_by_hand() {
         width: 40,
         height: 30,
     };
-    let a = s3_image_a(&scene, vp).unwrap();
-    let b = s4_image_b(&scene, vp).unwrap();
+    let img = render(&scene, vp).unwrap();
     let m = cam.clip_from_world(40.0 / 30.0);
-    let expected_a = 0.3 + 0.5 * (60.0f64).to_radians().sin();
     let (mut ground, mut sky) = (0, 0);
     for row in 0..vp.height {
         for col in 0..vp.width {
@@ -214,17 +213,33 @@ fn s3_image_a_and_s4_image_b_by_hand() {
             let (o, d) = pixel_ray(&cam, vp.width, vp.height, col, row);
             if cast(&scene, o, d).is_some() {
                 for ch in 0..3 {
-                    assert_relative_eq!(a.rgb[i][ch] as f64, expected_a, epsilon = 1e-6);
-                    assert_relative_eq!(b.rgb[i][ch] as f64, 0.3, epsilon = 1e-6);
+                    assert_relative_eq!(img.rgb[i][ch] as f64, expected, epsilon = 1e-6);
                 }
                 ground += 1;
             } else {
-                assert_eq!(a.rgb[i], [0.5, 0.6, 0.7]);
-                assert_eq!(b.rgb[i], [0.5, 0.6, 0.7]);
+                assert_eq!(img.rgb[i], [0.5, 0.6, 0.7]);
                 sky += 1;
             }
         }
     }
+    (ground, sky)
+}
+
+/// Paper S3 (§1.2 step 3): image A of an untextured ground (ambient 1,
+/// diffuse 0.5) lit by the sun at elevation 60°: n·L = sin 60°, so every
+/// ground pixel is a(a_cs + a_cl) + d·sin 60° = 0.3 + 0.5·0.8660254 =
+/// 0.7330127; sky pixels keep the clear colour.
+#[test]
+fn s3_image_a_by_hand() {
+    let (ground, sky) = check_flat_ground(s3_image_a, 0.3 + 0.5 * (60.0f64).to_radians().sin());
+    assert!(ground > 300 && sky > 100, "ground {ground}, sky {sky}");
+}
+
+/// Paper S4 (§1.2 step 4): image B of the same ground keeps the ambient
+/// terms only: 1·(0.2 + 0.1) = 0.3 on every ground pixel (A5).
+#[test]
+fn s4_image_b_by_hand() {
+    let (ground, sky) = check_flat_ground(s4_image_b, 0.3);
     assert!(ground > 300 && sky > 100, "ground {ground}, sky {sky}");
 }
 
