@@ -186,7 +186,7 @@ fn s2_sc_buffer_matches_ray_cast_from_the_eye() {
     );
 }
 
-/// Renders the untextured ground of `lit_ground_case` by `render` and checks
+/// Renders an untextured ground (ambient 1, diffuse 0.5, sun at 60°) by `render`; checks
 /// every ground pixel against `expected` and every sky pixel against the
 /// clear colour; returns (ground, sky) pixel counts.
 fn check_flat_ground(
