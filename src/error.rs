@@ -23,6 +23,8 @@ pub enum Error {
     TooManyTriangles(usize),
     /// Geometry that cannot be rendered (NaN coordinates, zero-length camera axis, …).
     Degenerate(String),
+    /// A species preset is malformed or out of range (the message names preset, line and key).
+    BadPreset(String),
     /// A file could not be read or written (std side).
     Io(String),
 }
@@ -40,6 +42,7 @@ impl fmt::Display for Error {
                 "scene has {n} triangles; IDcolors name at most 16777215 (2^24 - 1)"
             ),
             Error::Degenerate(what) => write!(f, "degenerate input: {what}"),
+            Error::BadPreset(what) => write!(f, "{what}"),
             Error::Io(what) => write!(f, "i/o error: {what}"),
         }
     }

@@ -9,7 +9,8 @@
 //! - the viewport transform `x_w = (x/w + 1)·W/2`, `y_w = (y/w + 1)·H/2`,
 //!   `z_w = (z/w + 1)/2` (glDepthRange(0, 1)), window origin bottom-left;
 //! - window coordinates snapped to [`SUBPIXEL_BITS`] bits of sub-pixel
-//!   precision; edge functions evaluated exactly in `i64`;
+//!   precision (rounded half away from zero); edge functions evaluated
+//!   exactly in `i64`; barycentrics `λ_i = E_i · (1/A)` in f64;
 //! - a fragment for pixel `(x, y)` when its centre `(x + ½, y + ½)` is inside
 //!   the triangle; a centre exactly on an edge belongs to the triangle for
 //!   which that edge is a *left* or *bottom* edge (y up), which is the
@@ -17,8 +18,9 @@
 //!   fragment exactly once;
 //! - facing from the sign of the window-space area (counter-clockwise is
 //!   front, glFrontFace(GL_CCW)); no culling;
-//! - window depth interpolated linearly in screen space, every other
-//!   attribute perspective-correct (GL 1.1 eq. 3.4);
+//! - window depth `Σ λ_i z_i` interpolated linearly in screen space, every
+//!   other attribute perspective-correct (GL 1.1 eq. 3.4) as
+//!   `(Σ q_i a_i) · (1 / Σ q_i)` with `q_i = λ_i / w_i`, in f64;
 //! - depth test `GL_LESS` against a buffer cleared to 1.
 
 use glam::Vec4;
@@ -53,14 +55,14 @@ pub struct Viewport {
 
 /// Window coordinates of a clip-space point: `(x_w, y_w, z_w)`.
 ///
-/// GL 1.1 §2.10.1: perspective division then the viewport transform with
-/// glDepthRange(0, 1). Used by the rasterizer and by every lookup into a
+/// GL 1.1 §2.10.1: perspective division (as multiplication by `1/w`, in f64)
+/// then the viewport transform with glDepthRange(0, 1). Used by the rasterizer and by every lookup into a
 /// buffer, so the two agree to the bit.
 pub fn window_from_clip(clip: Vec4, vp: Viewport) -> (f64, f64, f64) {
-    let w = clip.w as f64;
-    let xn = clip.x as f64 / w;
-    let yn = clip.y as f64 / w;
-    let zn = clip.z as f64 / w;
+    let inv_w = 1.0 / clip.w as f64;
+    let xn = clip.x as f64 * inv_w;
+    let yn = clip.y as f64 * inv_w;
+    let zn = clip.z as f64 * inv_w;
     (
         (xn + 1.0) * 0.5 * vp.width as f64,
         (yn + 1.0) * 0.5 * vp.height as f64,
@@ -148,20 +150,40 @@ pub fn clip_triangle<const N: usize>(
     (buf, len)
 }
 
+/// A vertex in window space: snapped position, window depth and `1/w`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Projected {
+    /// Snapped x in 1/`SUBPIXEL_SCALE` pixel units.
+    pub fx: i64,
+    /// Snapped y in 1/`SUBPIXEL_SCALE` pixel units.
+    pub fy: i64,
+    /// Window depth.
+    pub z: f64,
+    /// `1 / w_clip`, for perspective-correct interpolation.
+    pub inv_w: f64,
+}
+
+/// Project a clip-space vertex: [`window_from_clip`], [`snap`], `1/w`.
+pub fn project(clip: Vec4, vp: Viewport) -> Projected {
+    let (x, y, z) = window_from_clip(clip, vp);
+    Projected {
+        fx: snap(x),
+        fy: snap(y),
+        z,
+        inv_w: 1.0 / clip.w as f64,
+    }
+}
+
 /// A window-space vertex ready for scan conversion.
 #[derive(Clone, Copy)]
 struct WinVertex<const N: usize> {
-    /// Snapped x, y in 1/`SUBPIXEL_SCALE` pixel units.
-    fx: i64,
-    fy: i64,
-    z: f64,
-    inv_w: f64,
+    p: Projected,
     varyings: [f32; N],
 }
 
 /// Snap a window coordinate to the fixed-point grid (round half away from zero).
 pub fn snap(coord: f64) -> i64 {
-    crate::math::round64(coord * SUBPIXEL_SCALE as f64) as i64
+    crate::math::round_to_i64(coord * SUBPIXEL_SCALE as f64)
 }
 
 /// Edge function of the directed edge `a → b` at point `p` (twice the signed
@@ -178,9 +200,18 @@ pub fn owns_edge(dx: i64, dy: i64) -> bool {
     dy < 0 || (dy == 0 && dx > 0)
 }
 
+/// True when `p` is inside all six clip planes with `w > 0`: such a vertex
+/// needs no clipping, and a triangle of three such vertices may be drawn by
+/// [`rasterize_projected`].
+pub fn inside_clip_volume(p: Vec4) -> bool {
+    p.w > 0.0 && (0..6).all(|k| plane_distance(p, k) >= 0.0)
+}
+
 /// Scan-convert one triangle: clip, project, snap, and call `emit` for every
 /// fragment whose pixel centre the triangle covers. Degenerate triangles
-/// (zero snapped area) produce nothing.
+/// (zero snapped area) produce nothing. A triangle wholly inside the clip
+/// volume skips the clipper (which would return its vertices unchanged, in
+/// the same order).
 pub fn rasterize<const N: usize>(
     tri: &[ClipVertex<N>; 3],
     vp: Viewport,
@@ -189,34 +220,89 @@ pub fn rasterize<const N: usize>(
     if !tri.iter().all(|v| v.clip.is_finite()) {
         return;
     }
-    let (poly, len) = clip_triangle(tri);
+    if tri.iter().all(|v| inside_clip_volume(v.clip)) {
+        let p = [
+            project(tri[0].clip, vp),
+            project(tri[1].clip, vp),
+            project(tri[2].clip, vp),
+        ];
+        rasterize_projected(
+            &p,
+            &[tri[0].varyings, tri[1].varyings, tri[2].varyings],
+            vp,
+            emit,
+        );
+    } else {
+        let (poly, len) = clip_triangle(tri);
+        raster_polygon(&poly[..len], vp, emit);
+    }
+}
+
+/// Scan-convert a triangle whose three vertices satisfy [`inside_clip_volume`]
+/// and were projected by [`project`] (callers that project each vertex once
+/// for many triangles use this directly; the result is the same as
+/// [`rasterize`]).
+pub fn rasterize_projected<const N: usize>(
+    p: &[Projected; 3],
+    varyings: &[[f32; N]; 3],
+    vp: Viewport,
+    emit: &mut impl FnMut(&Fragment<N>),
+) {
+    let win = [
+        WinVertex {
+            p: p[0],
+            varyings: varyings[0],
+        },
+        WinVertex {
+            p: p[1],
+            varyings: varyings[1],
+        },
+        WinVertex {
+            p: p[2],
+            varyings: varyings[2],
+        },
+    ];
+    fan(&win, vp, emit);
+}
+
+/// Project, snap and fill a convex clipped polygon.
+fn raster_polygon<const N: usize>(
+    poly: &[ClipVertex<N>],
+    vp: Viewport,
+    emit: &mut impl FnMut(&Fragment<N>),
+) {
+    let len = poly.len();
     // After clipping w ≥ |z| ≥ 0; w = 0 only at the eye point itself, which
     // a perspective projection with near > 0 has already clipped away.
-    if len < 3 || poly[..len].iter().any(|v| v.clip.w <= 0.0) {
+    if len < 3 || poly.iter().any(|v| v.clip.w <= 0.0) {
         return;
     }
     let mut win = [WinVertex {
-        fx: 0,
-        fy: 0,
-        z: 0.0,
-        inv_w: 0.0,
+        p: Projected {
+            fx: 0,
+            fy: 0,
+            z: 0.0,
+            inv_w: 0.0,
+        },
         varyings: [0.0; N],
     }; MAX_CLIPPED_VERTICES];
     for i in 0..len {
-        let (x, y, z) = window_from_clip(poly[i].clip, vp);
         win[i] = WinVertex {
-            fx: snap(x),
-            fy: snap(y),
-            z,
-            inv_w: 1.0 / poly[i].clip.w as f64,
+            p: project(poly[i].clip, vp),
             varyings: poly[i].varyings,
         };
     }
-    // Facing from the area of the whole clipped polygon (GL 1.1 eq. 2.6).
+    fan(&win[..len], vp, emit);
+}
+
+/// Facing from the window-space area of the whole polygon (GL 1.1 eq. 2.6),
+/// then the polygon as a fan of triangles from its first vertex.
+fn fan<const N: usize>(win: &[WinVertex<N>], vp: Viewport, emit: &mut impl FnMut(&Fragment<N>)) {
+    let len = win.len();
     let mut area2: i64 = 0;
     for i in 0..len {
-        let a = &win[i];
-        let b = &win[(i + 1) % len];
+        let a = &win[i].p;
+        let b = &win[(i + 1) % len].p;
         area2 += a.fx * b.fy - b.fx * a.fy;
     }
     if area2 == 0 {
@@ -237,7 +323,7 @@ fn raster_triangle<const N: usize>(
     emit: &mut impl FnMut(&Fragment<N>),
 ) {
     // Orient counter-clockwise so that "inside" is E ≥ 0 on all edges.
-    let mut area = edge_function(v0.fx, v0.fy, v1.fx, v1.fy, v2.fx, v2.fy);
+    let mut area = edge_function(v0.p.fx, v0.p.fy, v1.p.fx, v1.p.fy, v2.p.fx, v2.p.fy);
     let (a, b, c) = if area < 0 {
         area = -area;
         (v0, v2, v1)
@@ -248,44 +334,54 @@ fn raster_triangle<const N: usize>(
         return;
     }
     let s = SUBPIXEL_SCALE;
-    let min_x = a.fx.min(b.fx).min(c.fx);
-    let max_x = a.fx.max(b.fx).max(c.fx);
-    let min_y = a.fy.min(b.fy).min(c.fy);
-    let max_y = a.fy.max(b.fy).max(c.fy);
+    let min_x = a.p.fx.min(b.p.fx).min(c.p.fx);
+    let max_x = a.p.fx.max(b.p.fx).max(c.p.fx);
+    let min_y = a.p.fy.min(b.p.fy).min(c.p.fy);
+    let max_y = a.p.fy.max(b.p.fy).max(c.p.fy);
     // Pixels whose centre x·s + s/2 lies in [min, max].
     let px0 = ((min_x - s / 2).div_euclid(s)).max(0);
     let px1 = ((max_x - s / 2).div_euclid(s)).min(vp.width as i64 - 1);
     let py0 = ((min_y - s / 2).div_euclid(s)).max(0);
     let py1 = ((max_y - s / 2).div_euclid(s)).min(vp.height as i64 - 1);
-    let own_bc = owns_edge(c.fx - b.fx, c.fy - b.fy);
-    let own_ca = owns_edge(a.fx - c.fx, a.fy - c.fy);
-    let own_ab = owns_edge(b.fx - a.fx, b.fy - a.fy);
+    let own_bc = owns_edge(c.p.fx - b.p.fx, c.p.fy - b.p.fy);
+    let own_ca = owns_edge(a.p.fx - c.p.fx, a.p.fy - c.p.fy);
+    let own_ab = owns_edge(b.p.fx - a.p.fx, b.p.fy - a.p.fy);
     let inside = |e: i64, owned: bool| e > 0 || (e == 0 && owned);
-    let area_f = area as f64;
+    let inv_area = 1.0 / area as f64;
+    // Edge functions are affine in the sample position: step them exactly,
+    // in integers, from one pixel centre to the next.
+    let (d0, d1, d2) = (
+        -(c.p.fy - b.p.fy) * s,
+        -(a.p.fy - c.p.fy) * s,
+        -(b.p.fy - a.p.fy) * s,
+    );
+    let cx0 = px0 * s + s / 2;
     for py in py0..=py1 {
         let cy = py * s + s / 2;
+        let mut w0 = edge_function(b.p.fx, b.p.fy, c.p.fx, c.p.fy, cx0, cy) - d0;
+        let mut w1 = edge_function(c.p.fx, c.p.fy, a.p.fx, a.p.fy, cx0, cy) - d1;
+        let mut w2 = edge_function(a.p.fx, a.p.fy, b.p.fx, b.p.fy, cx0, cy) - d2;
         for px in px0..=px1 {
-            let cx = px * s + s / 2;
-            let w0 = edge_function(b.fx, b.fy, c.fx, c.fy, cx, cy);
-            let w1 = edge_function(c.fx, c.fy, a.fx, a.fy, cx, cy);
-            let w2 = edge_function(a.fx, a.fy, b.fx, b.fy, cx, cy);
+            w0 += d0;
+            w1 += d1;
+            w2 += d2;
             if !(inside(w0, own_bc) && inside(w1, own_ca) && inside(w2, own_ab)) {
                 continue;
             }
-            let l0 = w0 as f64 / area_f;
-            let l1 = w1 as f64 / area_f;
-            let l2 = w2 as f64 / area_f;
-            let depth = (l0 * a.z + l1 * b.z + l2 * c.z) as f32;
-            let q0 = l0 * a.inv_w;
-            let q1 = l1 * b.inv_w;
-            let q2 = l2 * c.inv_w;
-            let qs = q0 + q1 + q2;
+            let l0 = w0 as f64 * inv_area;
+            let l1 = w1 as f64 * inv_area;
+            let l2 = w2 as f64 * inv_area;
+            let depth = (l0 * a.p.z + l1 * b.p.z + l2 * c.p.z) as f32;
+            let q0 = l0 * a.p.inv_w;
+            let q1 = l1 * b.p.inv_w;
+            let q2 = l2 * c.p.inv_w;
+            let inv_qs = 1.0 / (q0 + q1 + q2);
             let mut varyings = [0.0f32; N];
             for (k, v) in varyings.iter_mut().enumerate() {
                 *v = ((q0 * a.varyings[k] as f64
                     + q1 * b.varyings[k] as f64
                     + q2 * c.varyings[k] as f64)
-                    / qs) as f32;
+                    * inv_qs) as f32;
             }
             emit(&Fragment {
                 x: px as u32,

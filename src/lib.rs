@@ -49,5 +49,6 @@ pub mod scenes;
 pub mod section1;
 pub mod settings;
 pub mod stages;
+pub mod weber_penn;
 
 pub use error::Error;

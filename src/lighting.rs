@@ -82,18 +82,47 @@ pub fn clamp01(c: Vec4) -> Vec4 {
 /// two-sided rule), `eye_z` the unit `+z` axis of eye space in world
 /// coordinates (the direction from the target back to the eye).
 pub fn gl_vertex_color(n: Vec3, eye_z: Vec3, mat: &Material, light: &Light, terms: Terms) -> Vec4 {
-    let rgb = |v: Vec4| Vec3::new(v.x, v.y, v.z);
-    let mut c = rgb(mat.emission) + rgb(mat.ambient) * rgb(light.scene_ambient);
-    c += rgb(mat.ambient) * rgb(light.ambient);
-    if terms == Terms::Full {
-        let l = light.to_light;
-        let n_dot_l = n.dot(l);
-        c += rgb(mat.diffuse) * rgb(light.diffuse) * dot_clamped(n, l);
-        if n_dot_l != 0.0 {
-            let h = (l + eye_z).normalize_or_zero();
-            let spec = crate::math::pow(dot_clamped(n, h), mat.shininess);
-            c += rgb(mat.specular) * rgb(light.specular) * spec;
+    GlLighting::new(eye_z, light).color(n, mat, terms)
+}
+
+/// The lighting equation with what is constant over a pass evaluated once:
+/// for a directional light and local viewer off, `h = normalize(L + v)` is
+/// the same at every vertex.
+#[derive(Clone, Copy, Debug)]
+pub struct GlLighting<'a> {
+    light: &'a Light,
+    h: Vec3,
+}
+
+impl<'a> GlLighting<'a> {
+    /// Prepare the pass: `h = normalize(to_light + eye_z)`.
+    pub fn new(eye_z: Vec3, light: &'a Light) -> Self {
+        GlLighting {
+            light,
+            h: (light.to_light + eye_z).normalize_or_zero(),
         }
     }
-    clamp01(Vec4::new(c.x, c.y, c.z, mat.diffuse.w))
+
+    /// The colour of a vertex with unit normal `n` (see [`gl_vertex_color`]).
+    pub fn color(&self, n: Vec3, mat: &Material, terms: Terms) -> Vec4 {
+        let light = self.light;
+        let rgb = |v: Vec4| Vec3::new(v.x, v.y, v.z);
+        let mut c = rgb(mat.emission) + rgb(mat.ambient) * rgb(light.scene_ambient);
+        c += rgb(mat.ambient) * rgb(light.ambient);
+        if terms == Terms::Full {
+            let l = light.to_light;
+            let n_dot_l = n.dot(l);
+            c += rgb(mat.diffuse) * rgb(light.diffuse) * dot_clamped(n, l);
+            let s_cm_cl = rgb(mat.specular) * rgb(light.specular);
+            let base = dot_clamped(n, self.h);
+            // The specular term is skipped only where it is exactly zero:
+            // f = 0 (n·L = 0), s_cm·s_cl = 0, or 0^s with s > 0. Adding it
+            // there would add 0 and change no bit.
+            if n_dot_l != 0.0 && s_cm_cl != Vec3::ZERO && (base != 0.0 || mat.shininess == 0.0) {
+                let spec = crate::math::pow(base, mat.shininess);
+                c += s_cm_cl * spec;
+            }
+        }
+        clamp01(Vec4::new(c.x, c.y, c.z, mat.diffuse.w))
+    }
 }

@@ -34,6 +34,12 @@ pub fn cos(x: f32) -> f32 {
     libm::cosf(x)
 }
 
+/// Arc cosine in radians, `[0, π]`, for `x` in `[-1, 1]`.
+#[inline]
+pub fn acos(x: f32) -> f32 {
+    libm::acosf(x)
+}
+
 /// Tangent of `x` radians.
 #[inline]
 pub fn tan(x: f32) -> f32 {
@@ -70,6 +76,34 @@ pub fn round64(x: f64) -> f64 {
     libm::round(x)
 }
 
+/// Round half away from zero to an integer, for `|x| < 2^52` (exact there:
+/// `x − trunc(x)` is exact). Beyond that range the result saturates like `as`.
+/// Same value as `round64(x) as i64`, without the call.
+#[inline]
+pub fn round_to_i64(x: f64) -> i64 {
+    let t = x as i64;
+    let frac = x - t as f64;
+    if frac >= 0.5 {
+        t + 1
+    } else if frac <= -0.5 {
+        t - 1
+    } else {
+        t
+    }
+}
+
+/// Largest integer not greater than `x`, as `i64`, for `|x| < 2^62`
+/// (same value as `floor(x) as i64`); NaN gives 0.
+#[inline]
+pub fn floor_to_i64(x: f32) -> i64 {
+    let t = x as i64;
+    if (t as f32) > x {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// Absolute value.
 #[inline]
 pub fn abs(x: f32) -> f32 {
@@ -90,6 +124,41 @@ mod tests {
     fn pow_zero_to_zero_is_one() {
         // GL 1.1 §2.13.1 defines 0^0 = 1 for the specular term.
         assert_eq!(pow(0.0, 0.0), 1.0);
+    }
+
+    #[test]
+    fn integer_rounding_agrees_with_libm() {
+        for &x in &[
+            0.0,
+            0.49999999999999994,
+            0.5,
+            1.5,
+            2.5,
+            -0.5,
+            -1.5,
+            -2.5,
+            1e15 + 0.5,
+            -3.7,
+            3.7,
+            1e-300,
+        ] {
+            assert_eq!(round_to_i64(x), round64(x) as i64, "round {x}");
+        }
+        for &x in &[
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999_999_8,
+            -2.999_999_8,
+            1e9,
+            -1e9,
+            16_777_217.0,
+        ] {
+            assert_eq!(floor_to_i64(x), floor(x) as i64, "floor {x}");
+        }
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! file is written, so a failed render leaves any earlier result untouched.
 
 use crate::error::Error;
+use crate::scene::Scene;
 use crate::stages::{Stage, StageData};
 use std::fmt::Write as _;
 use std::fs;
@@ -151,29 +152,25 @@ pub fn json_string(s: &str) -> String {
 
 /// What the manifest records besides the stages.
 pub struct RunInfo<'a> {
-    /// Scene name.
-    pub scene: &'a str,
+    /// The scene rendered.
+    pub scene: &'a Scene,
     /// `(key, value)` of every setting.
     pub settings: &'a [(&'static str, String)],
-    /// Triangle count.
-    pub triangles: usize,
     /// Seconds per stage, in stage order.
     pub seconds: &'a [f64],
 }
 
-/// The manifest: scene, size, settings, triangle count, per stage its files,
-/// channel layout, digest and seconds.
-pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
-    let mut s = String::from("{\n");
-    let (w, h) = stages
-        .iter()
-        .find(|st| st.name == "final")
-        .map(|st| (st.width, st.height))
-        .unwrap_or((0, 0));
-    let _ = writeln!(s, "  \"scene\": {},", json_string(info.scene));
-    let _ = writeln!(s, "  \"width\": {w},\n  \"height\": {h},");
+fn vec3_json(v: glam::Vec3) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
+fn vec4_json(v: glam::Vec4) -> String {
+    format!("[{}, {}, {}, {}]", v.x, v.y, v.z, v.w)
+}
+
+fn settings_json(s: &mut String, settings: &[(&'static str, String)]) {
     s.push_str("  \"settings\": {");
-    for (i, (k, v)) in info.settings.iter().enumerate() {
+    for (i, (k, v)) in settings.iter().enumerate() {
         let _ = write!(
             s,
             "{}\n    {}: {}",
@@ -183,7 +180,53 @@ pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
         );
     }
     s.push_str("\n  },\n");
-    let _ = writeln!(s, "  \"triangles\": {},", info.triangles);
+}
+
+fn trees_json(s: &mut String, scene: &Scene) {
+    s.push_str("  \"trees\": [");
+    for (i, t) in scene.trees.iter().enumerate() {
+        let _ = write!(
+            s,
+            "{}\n    {{\"species\": {}, \"position\": {}, \"stems\": {}, \"leaves\": {}, \"first_triangle\": {}, \"triangles\": {}}}",
+            if i == 0 { "" } else { "," },
+            json_string(&t.species),
+            vec3_json(t.position),
+            t.stems,
+            t.leaves,
+            t.first_triangle,
+            t.triangles
+        );
+    }
+    s.push_str(if scene.trees.is_empty() {
+        "],\n"
+    } else {
+        "\n  ],\n"
+    });
+}
+
+/// The manifest: scene, size, settings, triangle counts, trees, per stage its
+/// files, channel layout, digest and seconds.
+pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
+    let mut s = String::from("{\n");
+    let (w, h) = stages
+        .iter()
+        .find(|st| st.name == "final")
+        .map(|st| (st.width, st.height))
+        .unwrap_or((0, 0));
+    let scene = info.scene;
+    let _ = writeln!(s, "  \"scene\": {},", json_string(&scene.name));
+    let _ = writeln!(s, "  \"width\": {w},\n  \"height\": {h},");
+    settings_json(&mut s, info.settings);
+    let _ = writeln!(s, "  \"triangles\": {},", scene.mesh.triangles.len());
+    let leaf_triangles: usize = scene.trees.iter().map(|t| 2 * t.leaves).sum();
+    let _ = writeln!(s, "  \"leaf_triangles\": {leaf_triangles},");
+    let aspect = if h > 0 { w as f32 / h as f32 } else { 1.0 };
+    let _ = writeln!(
+        s,
+        "  \"triangles_in_view\": {},",
+        scene.triangles_in_view(aspect)
+    );
+    trees_json(&mut s, scene);
     s.push_str("  \"stages\": [");
     for (i, st) in stages.iter().enumerate() {
         let (view, data) = stage_files(st);
@@ -210,30 +253,26 @@ pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
     s
 }
 
-/// Write every stage and the manifest to `out_dir/<scene>/`, atomically:
-/// into `out_dir/.<scene>.partial` first, then renamed into place.
-pub fn write_render(out_dir: &Path, info: &RunInfo, stages: &[Stage]) -> Result<PathBuf, Error> {
+/// Write a folder atomically: `fill` writes into `out_dir/.<name>.partial`,
+/// which is then renamed to `out_dir/<name>` (replacing an earlier one only
+/// then). On failure the partial folder is removed and an earlier result stays.
+pub fn write_atomically(
+    out_dir: &Path,
+    name: &str,
+    fill: impl FnOnce(&Path) -> Result<(), Error>,
+) -> Result<PathBuf, Error> {
     fs::create_dir_all(out_dir).map_err(|e| io(out_dir, e))?;
-    let target = out_dir.join(info.scene);
-    let partial = out_dir.join(format!(".{}.partial", info.scene));
+    let target = out_dir.join(name);
+    let partial = out_dir.join(format!(".{name}.partial"));
     if partial.exists() {
         fs::remove_dir_all(&partial).map_err(|e| io(&partial, e))?;
     }
     fs::create_dir(&partial).map_err(|e| io(&partial, e))?;
-    let result = (|| {
-        for st in stages {
-            write_stage(&partial, st)?;
-        }
-        write_bytes(
-            &partial.join("manifest.json"),
-            manifest_json(info, stages).as_bytes(),
-        )
-    })();
-    if let Err(e) = result {
+    if let Err(e) = fill(&partial) {
         let _ = fs::remove_dir_all(&partial);
         return Err(e);
     }
-    let old = out_dir.join(format!(".{}.old", info.scene));
+    let old = out_dir.join(format!(".{name}.old"));
     if target.exists() {
         if old.exists() {
             fs::remove_dir_all(&old).map_err(|e| io(&old, e))?;
@@ -245,4 +284,190 @@ pub fn write_render(out_dir: &Path, info: &RunInfo, stages: &[Stage]) -> Result<
         fs::remove_dir_all(&old).map_err(|e| io(&old, e))?;
     }
     Ok(target)
+}
+
+/// Write every stage and the manifest to `out_dir/<scene>/`, atomically.
+pub fn write_render(out_dir: &Path, info: &RunInfo, stages: &[Stage]) -> Result<PathBuf, Error> {
+    write_atomically(out_dir, &info.scene.name, |dir| {
+        for st in stages {
+            write_stage(dir, st)?;
+        }
+        write_bytes(
+            &dir.join("manifest.json"),
+            manifest_json(info, stages).as_bytes(),
+        )
+    })
+}
+
+/// The Wavefront OBJ of a scene: every vertex (`v`, `vt`, `vn` share one
+/// index), then faces in ID order (face k, counting from 1, has IDcolor k),
+/// with `usemtl` where the surface changes.
+pub fn scene_obj(scene: &Scene) -> String {
+    let m = &scene.mesh;
+    let mut s = String::with_capacity(m.positions.len() * 80 + m.triangles.len() * 40);
+    let _ = writeln!(
+        s,
+        "# sylva export of '{}': face k (from 1) has IDcolor k",
+        scene.name
+    );
+    let _ = writeln!(
+        s,
+        "# {} vertices, {} faces",
+        m.positions.len(),
+        m.triangles.len()
+    );
+    s.push_str("mtllib scene.mtl\n");
+    for p in &m.positions {
+        let _ = writeln!(s, "v {} {} {}", p.x, p.y, p.z);
+    }
+    for t in &m.uvs {
+        let _ = writeln!(s, "vt {} {}", t.x, t.y);
+    }
+    for n in &m.normals {
+        let _ = writeln!(s, "vn {} {} {}", n.x, n.y, n.z);
+    }
+    let mut current = u16::MAX;
+    for t in &m.triangles {
+        if t.surface != current {
+            current = t.surface;
+            let _ = writeln!(s, "usemtl {}", scene.surfaces[current as usize].name);
+        }
+        let [a, b, c] = t.v.map(|v| v + 1);
+        let _ = writeln!(s, "f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}");
+    }
+    s
+}
+
+fn texture_file(i: usize) -> String {
+    format!("texture-{i}.png")
+}
+
+/// The MTL of a scene: one material per surface with its GL colours and texture.
+pub fn scene_mtl(scene: &Scene) -> String {
+    let mut s = String::from(
+        "# sylva materials: GL 1.1 material colours; textures GL_MODULATE, GL_NEAREST, GL_REPEAT\n",
+    );
+    for surf in &scene.surfaces {
+        let m = &surf.material;
+        let _ = writeln!(s, "newmtl {}", surf.name);
+        let _ = writeln!(s, "Ka {} {} {}", m.ambient.x, m.ambient.y, m.ambient.z);
+        let _ = writeln!(s, "Kd {} {} {}", m.diffuse.x, m.diffuse.y, m.diffuse.z);
+        let _ = writeln!(s, "Ks {} {} {}", m.specular.x, m.specular.y, m.specular.z);
+        let _ = writeln!(s, "Ke {} {} {}", m.emission.x, m.emission.y, m.emission.z);
+        let _ = writeln!(s, "Ns {}", m.shininess);
+        if let Some(t) = surf.texture {
+            let _ = writeln!(s, "map_Kd {}", texture_file(t));
+            if surf.alpha_test {
+                let _ = writeln!(s, "map_d {}", texture_file(t));
+                let _ = writeln!(
+                    s,
+                    "# alpha test: GL_GREATER {}",
+                    crate::section1::ALPHA_TEST_REF
+                );
+            }
+        }
+    }
+    s
+}
+
+/// `scene.json`: camera, sun, SZ-buffer, image size, surfaces and every
+/// constant a renderer needs to draw exactly what sylva draws.
+pub fn scene_json(scene: &Scene, settings: &crate::settings::Settings) -> String {
+    let c = &scene.camera;
+    let l = &scene.light;
+    let aspect = settings.width as f32 / settings.height as f32;
+    let sz = crate::section1::light_clip_from_world(scene);
+    let mut s = String::from("{\n");
+    let _ = writeln!(s, "  \"scene\": {},", json_string(&scene.name));
+    let _ = writeln!(
+        s,
+        "  \"image\": {{\"width\": {}, \"height\": {}}},",
+        settings.width, settings.height
+    );
+    let _ = writeln!(
+        s,
+        "  \"camera\": {{\"eye\": {}, \"target\": {}, \"up\": {}, \"fovy_deg\": {}, \"aspect\": {}, \"near\": {}, \"far\": {}, \"clip_from_world\": {}}},",
+        vec3_json(c.eye), vec3_json(c.target), vec3_json(c.up), c.fovy_deg, aspect, c.near, c.far,
+        mat4_json(&c.clip_from_world(aspect))
+    );
+    let _ = writeln!(
+        s,
+        "  \"sun\": {{\"to_light\": {}, \"scene_ambient\": {}, \"ambient\": {}, \"diffuse\": {}, \"specular\": {}}},",
+        vec3_json(l.to_light), vec4_json(l.scene_ambient), vec4_json(l.ambient), vec4_json(l.diffuse), vec4_json(l.specular)
+    );
+    let _ = writeln!(
+        s,
+        "  \"sz_buffer\": {{\"width\": {0}, \"height\": {0}, \"clip_from_world\": {1}, \"fit_margin\": {2}, \"light_up_switch\": {3}, \"min_half_extent\": {4}}},",
+        settings.sz_size, mat4_json(&sz), crate::section1::SZ_FIT_MARGIN, crate::section1::LIGHT_UP_SWITCH, crate::section1::SZ_MIN_HALF_EXTENT
+    );
+    let _ = writeln!(s, "  \"sky\": {},", vec3_json(scene.sky));
+    let _ = writeln!(
+        s,
+        "  \"constants\": {{\"subpixel_bits\": {}, \"depth_clear\": {}, \"alpha_test_ref\": {}, \"two_sided_lighting\": true, \"local_viewer\": false, \"texture_env\": \"GL_MODULATE\", \"texture_filter\": \"GL_NEAREST\", \"texture_wrap\": \"GL_REPEAT\", \"depth_func\": \"GL_LESS\"}},",
+        crate::gl::SUBPIXEL_BITS, crate::gl::DEPTH_CLEAR, crate::section1::ALPHA_TEST_REF
+    );
+    s.push_str("  \"surfaces\": [");
+    for (i, surf) in scene.surfaces.iter().enumerate() {
+        let m = &surf.material;
+        let tex = surf
+            .texture
+            .map(|t| json_string(&texture_file(t)))
+            .unwrap_or_else(|| String::from("null"));
+        let _ = write!(
+            s,
+            "{}\n    {{\"name\": {}, \"ambient\": {}, \"diffuse\": {}, \"specular\": {}, \"emission\": {}, \"shininess\": {}, \"texture\": {tex}, \"alpha_test\": {}}}",
+            if i == 0 { "" } else { "," },
+            json_string(&surf.name), vec4_json(m.ambient), vec4_json(m.diffuse), vec4_json(m.specular), vec4_json(m.emission), m.shininess, surf.alpha_test
+        );
+    }
+    s.push_str("\n  ],\n");
+    let _ = writeln!(s, "  \"triangles\": {},", scene.mesh.triangles.len());
+    trees_json(&mut s, scene);
+    settings_json(&mut s, &settings.entries());
+    // Remove the trailing comma of the last member.
+    let trimmed = s.trim_end().trim_end_matches(',').to_string();
+    trimmed + "\n}\n"
+}
+
+fn mat4_json(m: &glam::Mat4) -> String {
+    let a = m.to_cols_array();
+    let parts: Vec<String> = a.iter().map(|v| format!("{v}")).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+/// `sylva export`: OBJ, MTL, texture PNGs and `scene.json` into
+/// `out_dir/<scene>-export/`, atomically.
+pub fn write_export(
+    out_dir: &Path,
+    scene: &Scene,
+    settings: &crate::settings::Settings,
+) -> Result<PathBuf, Error> {
+    scene.validate()?;
+    write_atomically(out_dir, &format!("{}-export", scene.name), |dir| {
+        write_bytes(&dir.join("scene.obj"), scene_obj(scene).as_bytes())?;
+        write_bytes(&dir.join("scene.mtl"), scene_mtl(scene).as_bytes())?;
+        for (i, t) in scene.textures.iter().enumerate() {
+            // PNG rows top to bottom = t from 1 down to 0 (OBJ's vt convention).
+            let mut rgba = Vec::with_capacity(t.texels.len() * 4);
+            for row in (0..t.height).rev() {
+                for texel in &t.texels[(row * t.width) as usize..((row + 1) * t.width) as usize] {
+                    rgba.extend_from_slice(texel);
+                }
+            }
+            let path = dir.join(texture_file(i));
+            image::save_buffer_with_format(
+                &path,
+                &rgba,
+                t.width,
+                t.height,
+                image::ExtendedColorType::Rgba8,
+                image::ImageFormat::Png,
+            )
+            .map_err(|e| io(&path, e))?;
+        }
+        write_bytes(
+            &dir.join("scene.json"),
+            scene_json(scene, settings).as_bytes(),
+        )
+    })
 }

@@ -65,6 +65,21 @@ impl Pcg32 {
     }
 }
 
+/// SplitMix64's finaliser (Steele, Lea, Flood 2014): a bijection of `u64`
+/// that scrambles its input. sylva uses it to derive independent seeds
+/// (one per tree stem) from a parent seed and an index.
+pub fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The seed of child `index` of kind `salt` of a parent seed:
+/// `mix64(mix64(parent) ^ (salt << 32 | index))`.
+pub fn child_seed(parent: u64, salt: u32, index: u32) -> u64 {
+    mix64(mix64(parent) ^ ((salt as u64) << 32 | index as u64))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -71,8 +71,8 @@ impl Texture {
     /// `GL_NEAREST` lookup with `GL_REPEAT` wrapping; components as `c / 255`
     /// (GL 1.1 Table 2.6 conversion of unsigned bytes).
     pub fn sample(&self, s: f32, t: f32) -> Vec4 {
-        let i = (math::floor(s * self.width as f32) as i64).rem_euclid(self.width as i64);
-        let j = (math::floor(t * self.height as f32) as i64).rem_euclid(self.height as i64);
+        let i = math::floor_to_i64(s * self.width as f32).rem_euclid(self.width as i64);
+        let j = math::floor_to_i64(t * self.height as f32).rem_euclid(self.height as i64);
         let texel = self.texels[(j as u32 * self.width + i as u32) as usize];
         Vec4::new(
             texel[0] as f32 / 255.0,
@@ -201,6 +201,23 @@ pub fn sun_direction(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
     .normalize()
 }
 
+/// What the scene knows of each tree it planted (for the manifest).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TreeInfo {
+    /// Species preset name.
+    pub species: String,
+    /// Where it stands.
+    pub position: Vec3,
+    /// Stems made.
+    pub stems: usize,
+    /// Leaves made.
+    pub leaves: usize,
+    /// Index of its first triangle (IDcolor − 1).
+    pub first_triangle: usize,
+    /// Its triangle count.
+    pub triangles: usize,
+}
+
 /// A scene ready to render.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -218,9 +235,27 @@ pub struct Scene {
     pub light: Light,
     /// Colour of pixels that see no polygon (the clear colour of A and B).
     pub sky: Vec3,
+    /// The trees, in planting order.
+    pub trees: Vec<TreeInfo>,
 }
 
 impl Scene {
+    /// Triangles whose centroid lies inside the camera's view volume for an
+    /// image of aspect `aspect` (what "in view" means in the manifest).
+    pub fn triangles_in_view(&self, aspect: f32) -> usize {
+        let m = self.camera.clip_from_world(aspect);
+        let p = &self.mesh.positions;
+        self.mesh
+            .triangles
+            .iter()
+            .filter(|t| {
+                let c = (p[t.v[0] as usize] + p[t.v[1] as usize] + p[t.v[2] as usize]) / 3.0;
+                let q = m * c.extend(1.0);
+                q.w > 0.0 && q.x.abs() <= q.w && q.y.abs() <= q.w && q.z.abs() <= q.w
+            })
+            .count()
+    }
+
     /// Check everything a render relies on: finite geometry, valid indices,
     /// unit-length light direction, at most [`MAX_TRIANGLES`] triangles.
     pub fn validate(&self) -> Result<(), Error> {

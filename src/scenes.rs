@@ -1,209 +1,125 @@
 //! Built-in scenes and the procedural textures they use.
 //!
-//! `broadleaf`: one broadleaf tree (trunk, two levels of branches, textured
-//! alpha-tested leaves) on a textured ground, sun high to one side. The tree
-//! comes from a small deterministic generator; species models arrive with the
-//! Weber–Penn generator.
+//! Every tree is a Weber & Penn species ([`crate::weber_penn`]) grown from its
+//! own PCG32 stream `srandom(seed, TREE_STREAM + index)`, so adding a tree never
+//! changes another. Textures are made by code from their own streams.
 
 use crate::error::Error;
 use crate::lighting::{Light, Material};
 use crate::math;
 use crate::rng::Pcg32;
-use crate::scene::{sun_direction, Camera, Mesh, Scene, Surface, Texture};
+use crate::scene::{sun_direction, Camera, Mesh, Scene, Surface, Texture, TreeInfo};
 use crate::settings::Settings;
+use crate::weber_penn::{self, LeafShape, Species, PRESETS};
+use alloc::format;
 use alloc::string::{String, ToString};
 use alloc::vec::Vec;
 use core::f32::consts::PI;
 use glam::{Vec2, Vec3, Vec4};
 
 /// Names of the built-in scenes, in the order `sylva scenes` prints them.
-pub const SCENES: [&str; 1] = ["broadleaf"];
+pub const SCENES: [&str; 4] = [
+    "broadleaf",
+    "poplars-sunset",
+    "willow-sunshine",
+    "broadleaf-1m",
+];
+
+/// First PCG32 stream of the trees: tree `i` uses stream `TREE_STREAM + i`.
+pub const TREE_STREAM: u64 = 1 << 32;
+/// First PCG32 stream of the textures.
+pub const TEXTURE_STREAM: u64 = 1 << 16;
+
+/// The defaults of a built-in scene; `--set` applies on top.
+pub fn default_settings(name: &str) -> Result<Settings, Error> {
+    let mut s = Settings::default();
+    match name {
+        "broadleaf" => {}
+        "poplars-sunset" => {
+            s.sun_azimuth_deg = -80.0;
+            s.sun_elevation_deg = 15.0;
+            s.trees = 5;
+        }
+        "willow-sunshine" => {
+            s.sun_azimuth_deg = -40.0;
+            s.sun_elevation_deg = 65.0;
+        }
+        "broadleaf-1m" => {
+            s.width = 1024;
+            s.height = 768;
+            s.trees = 10;
+        }
+        _ => return Err(Error::UnknownScene(name.to_string())),
+    }
+    Ok(s)
+}
 
 /// Build a built-in scene by name with the given settings.
 pub fn build(name: &str, settings: &Settings) -> Result<Scene, Error> {
     match name {
-        "broadleaf" => Ok(broadleaf(settings)),
+        "broadleaf" => broadleaf(settings),
+        "poplars-sunset" => poplars_sunset(settings),
+        "willow-sunshine" => willow_sunshine(settings),
+        "broadleaf-1m" => broadleaf_1m(settings),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
 }
 
-/// Surface indices of the broadleaf scene.
-const GROUND: u16 = 0;
-const BARK: u16 = 1;
-const LEAF: u16 = 2;
-
-/// Rodrigues rotation of `v` about unit `axis` by `angle` radians.
-pub fn rotate(v: Vec3, axis: Vec3, angle: f32) -> Vec3 {
-    let (s, c) = (math::sin(angle), math::cos(angle));
-    v * c + axis.cross(v) * s + axis * (axis.dot(v) * (1.0 - c))
+fn to_u8(c: f32) -> u8 {
+    math::floor(c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 
-/// Some unit vector perpendicular to unit `v`.
-fn perpendicular(v: Vec3) -> Vec3 {
-    let a = if math::abs(v.y) < 0.9 {
-        Vec3::Y
-    } else {
-        Vec3::X
-    };
-    v.cross(a).normalize()
-}
-
-/// Append a tapered cylinder (open at both ends) from `base` along `dir`.
-fn cylinder(
-    mesh: &mut Mesh,
-    base: Vec3,
-    dir: Vec3,
-    length: f32,
-    r0: f32,
-    r1: f32,
-    sides: u32,
-    surface: u16,
-) {
-    let x = perpendicular(dir);
-    let y = dir.cross(x);
-    let first = mesh.positions.len() as u32;
-    for ring in 0..2u32 {
-        let t = ring as f32;
-        let r = r0 + (r1 - r0) * t;
-        let c = base + dir * (length * t);
-        for k in 0..=sides {
-            let a = 2.0 * PI * k as f32 / sides as f32;
-            let n = x * math::cos(a) + y * math::sin(a);
-            // Slope of the taper tilts the normal toward the axis.
-            let normal = (n * length + dir * (r0 - r1)).normalize();
-            mesh.vertex(
-                c + n * r,
-                normal,
-                Vec2::new(k as f32 / sides as f32, t * length * 2.0),
-            );
-        }
-    }
-    let row = sides + 1;
-    for k in 0..sides {
-        let (a, b) = (first + k, first + k + 1);
-        let (c, d) = (a + row, b + row);
-        mesh.triangle(a, b, d, surface);
-        mesh.triangle(a, d, c, surface);
+/// Half-width of a leaf outline at `t` (0 stalk, 1 tip) in texture units.
+fn leaf_half_width(shape: LeafShape, t: f32) -> f32 {
+    match shape {
+        LeafShape::Ovate => 0.48 * math::pow(math::sin(PI * t), 0.7) * (1.0 - 0.3 * t),
+        LeafShape::Lanceolate => 0.46 * math::pow(math::sin(PI * t), 0.6),
+        LeafShape::Deltoid => 0.48 * math::pow(1.0 - t, 0.9) * (t * 6.0).min(1.0),
+        LeafShape::Needle => 0.0,
     }
 }
 
-/// Append one leaf: a quad of `length × width` from `base` along `axis`,
-/// textured with the whole leaf texture (t = 0 at the stalk).
-fn leaf(mesh: &mut Mesh, base: Vec3, axis: Vec3, side: Vec3, length: f32, width: f32) {
-    let n = side.cross(axis).normalize();
-    let h = side * (width * 0.5);
-    let tip = base + axis * length;
-    let a = mesh.vertex(base - h, n, Vec2::new(0.0, 0.0));
-    let b = mesh.vertex(base + h, n, Vec2::new(1.0, 0.0));
-    let c = mesh.vertex(tip + h, n, Vec2::new(1.0, 1.0));
-    let d = mesh.vertex(tip - h, n, Vec2::new(0.0, 1.0));
-    mesh.triangle(a, b, c, LEAF);
-    mesh.triangle(a, c, d, LEAF);
-}
-
-/// The golden angle in radians, the azimuth step between successive children.
-const GOLDEN_ANGLE: f32 = 2.399_963;
-
-/// One stem and, recursively, its children and leaves.
-fn stem(
-    mesh: &mut Mesh,
-    rng: &mut Pcg32,
-    level: u32,
-    base: Vec3,
-    dir: Vec3,
-    length: f32,
-    radius: f32,
-) {
-    let sides = [12, 8, 5][level as usize];
-    let tip_radius = radius * 0.35;
-    // Two segments with a small bend, so the stem is not a rod.
-    let bend_axis = perpendicular(dir);
-    let dir2 = rotate(dir, bend_axis, rng.range(-0.25, 0.25)).normalize();
-    let mid_r = 0.5 * (radius + tip_radius);
-    cylinder(mesh, base, dir, length * 0.5, radius, mid_r, sides, BARK);
-    let mid = base + dir * (length * 0.5);
-    cylinder(
-        mesh,
-        mid,
-        dir2,
-        length * 0.5,
-        mid_r,
-        tip_radius,
-        sides,
-        BARK,
-    );
-    let point_at = |t: f32| {
-        if t < 0.5 {
-            base + dir * (length * t)
-        } else {
-            mid + dir2 * (length * (t - 0.5))
-        }
-    };
-    let dir_at = |t: f32| if t < 0.5 { dir } else { dir2 };
-    let mut phi = rng.range(0.0, 2.0 * PI);
-    if level < 2 {
-        let (count, start) = if level == 0 { (9, 0.42) } else { (6, 0.25) };
-        for i in 0..count {
-            let t = start + (1.0 - start) * (i as f32 + rng.range(0.2, 0.8)) / count as f32;
-            let d = dir_at(t);
-            phi += GOLDEN_ANGLE + rng.range(-0.3, 0.3);
-            let down = if level == 0 {
-                rng.range(0.75, 1.05)
-            } else {
-                rng.range(0.6, 0.9)
-            };
-            let side = rotate(perpendicular(d), d, phi);
-            let child = rotate(d, side.cross(d).normalize(), down).normalize();
-            // Upward tendency of the crown.
-            let child = (child + Vec3::Y * 0.35).normalize();
-            let remaining = 1.0 - t;
-            let child_len = if level == 0 {
-                length * (0.35 + 0.45 * remaining) * rng.range(0.85, 1.1)
-            } else {
-                length * (0.45 + 0.3 * remaining)
-            };
-            let child_r = radius * if level == 0 { 0.38 } else { 0.45 } * (0.6 + 0.4 * remaining);
-            stem(mesh, rng, level + 1, point_at(t), child, child_len, child_r);
-        }
-    } else {
-        let count = 14;
-        for i in 0..count {
-            let t = 0.15 + 0.85 * (i as f32 + 0.5) / count as f32;
-            let d = dir_at(t);
-            phi += GOLDEN_ANGLE;
-            let out = rotate(perpendicular(d), d, phi);
-            let axis = rotate(d, d.cross(out).normalize(), -rng.range(0.6, 1.2)).normalize();
-            let axis = (axis - Vec3::Y * 0.25).normalize();
-            let twist = rng.range(-0.6, 0.6);
-            let side = rotate(perpendicular(axis), axis, twist + phi);
-            let size = rng.range(0.85, 1.15);
-            leaf(mesh, point_at(t), axis, side, 0.34 * size, 0.2 * size);
-        }
-    }
-}
-
-/// A leaf-shaped alpha cut-out: 1 inside `|s − ½| < w(t)`, a pointed ellipse.
-fn leaf_texture(rng: &mut Pcg32) -> Texture {
+/// A leaf texture: the species' colour with noise and a midrib, alpha 255
+/// inside the outline of its shape and 0 outside. Needles: seven thin
+/// needles fanning out from the base.
+pub fn leaf_texture(shape: LeafShape, color: [f32; 3], rng: &mut Pcg32) -> Texture {
     let (w, h) = (32u32, 64u32);
     let mut texels = Vec::with_capacity((w * h) as usize);
     for j in 0..h {
         let t = (j as f32 + 0.5) / h as f32;
-        let half = 0.46 * math::pow(math::sin(PI * t), 0.8) * (1.0 - 0.35 * t);
         for i in 0..w {
             let s = (i as f32 + 0.5) / w as f32;
             let d = math::abs(s - 0.5);
-            let inside = t > 0.04 && d < half;
-            let vein = d < 0.035;
-            let g = rng.range(-0.04, 0.04);
-            let (r, gg, b) = if vein {
-                (0.55, 0.72, 0.30)
+            let (inside, vein) = if shape == LeafShape::Needle {
+                let mut hit = false;
+                for k in 0..7 {
+                    let a = math::radians(-36.0 + 12.0 * k as f32);
+                    // Distance from (s, t) to the ray from (0.5, 0) at angle a from +t.
+                    let (dx, dy) = (s - 0.5, t);
+                    let along = dx * math::sin(a) + dy * math::cos(a);
+                    let across = math::abs(dx * math::cos(a) - dy * math::sin(a));
+                    if along > 0.0 && along < 0.95 && across < 0.035 {
+                        hit = true;
+                    }
+                }
+                (hit, false)
             } else {
-                (0.25 + g, 0.55 + g, 0.14)
+                (t > 0.03 && d < leaf_half_width(shape, t), d < 0.03)
+            };
+            let g = rng.range(-0.05, 0.05);
+            let c = if vein {
+                [
+                    color[0] * 1.4 + 0.05,
+                    color[1] * 1.25 + 0.05,
+                    color[2] * 1.3,
+                ]
+            } else {
+                [color[0] + g, color[1] + g, color[2] + g * 0.5]
             };
             texels.push([
-                (r * 255.0) as u8,
-                (gg * 255.0) as u8,
-                (b * 255.0) as u8,
+                to_u8(c[0]),
+                to_u8(c[1]),
+                to_u8(c[2]),
                 if inside { 255 } else { 0 },
             ]);
         }
@@ -215,18 +131,18 @@ fn leaf_texture(rng: &mut Pcg32) -> Texture {
     }
 }
 
-/// Bark: brown with vertical streaks.
-fn bark_texture(rng: &mut Pcg32) -> Texture {
+/// Bark: the species' colour with vertical streaks.
+pub fn bark_texture(color: [f32; 3], rng: &mut Pcg32) -> Texture {
     let (w, h) = (32u32, 32u32);
-    let streak: Vec<f32> = (0..w).map(|_| rng.range(-0.08, 0.08)).collect();
+    let streak: Vec<f32> = (0..w).map(|_| rng.range(-0.1, 0.1)).collect();
     let mut texels = Vec::with_capacity((w * h) as usize);
-    for _j in 0..h {
-        for s in streak.iter().take(w as usize) {
-            let v = s + rng.range(-0.03, 0.03);
+    for _ in 0..h {
+        for s in &streak {
+            let v = s + rng.range(-0.04, 0.04);
             texels.push([
-                ((0.42 + v) * 255.0) as u8,
-                ((0.30 + v) * 255.0) as u8,
-                ((0.20 + v) * 255.0) as u8,
+                to_u8(color[0] + v),
+                to_u8(color[1] + v),
+                to_u8(color[2] + v),
                 255,
             ]);
         }
@@ -238,8 +154,8 @@ fn bark_texture(rng: &mut Pcg32) -> Texture {
     }
 }
 
-/// Ground: grass-green value noise.
-fn ground_texture(rng: &mut Pcg32) -> Texture {
+/// Ground: grass with dry patches, value noise per texel.
+pub fn ground_texture(rng: &mut Pcg32) -> Texture {
     let (w, h) = (64u32, 64u32);
     let mut texels = Vec::with_capacity((w * h) as usize);
     for _ in 0..w * h {
@@ -250,12 +166,7 @@ fn ground_texture(rng: &mut Pcg32) -> Texture {
         } else {
             (0.36, 0.55, 0.22)
         };
-        texels.push([
-            ((r + v) * 255.0) as u8,
-            ((g + v) * 255.0) as u8,
-            ((b + v) * 255.0) as u8,
-            255,
-        ]);
+        texels.push([to_u8(r + v), to_u8(g + v), to_u8(b + v), 255]);
     }
     Texture {
         width: w,
@@ -264,18 +175,18 @@ fn ground_texture(rng: &mut Pcg32) -> Texture {
     }
 }
 
-fn material(diffuse: f32, specular: f32, shininess: f32) -> Material {
+fn material(specular: f32, shininess: f32) -> Material {
     Material {
         ambient: Vec4::new(1.0, 1.0, 1.0, 1.0),
-        diffuse: Vec4::new(diffuse, diffuse, diffuse, 1.0),
+        diffuse: Vec4::new(1.0, 1.0, 1.0, 1.0),
         specular: Vec4::new(specular, specular, specular, 1.0),
         emission: Vec4::new(0.0, 0.0, 0.0, 1.0),
         shininess,
     }
 }
 
-/// The sun of every built-in scene, from the settings.
-pub fn sun(settings: &Settings) -> Light {
+/// A daylight sun from the settings: white-yellow, GL default scene ambient.
+pub fn daylight(settings: &Settings) -> Light {
     Light {
         scene_ambient: Vec4::new(0.2, 0.2, 0.2, 1.0),
         ambient: Vec4::new(0.12, 0.13, 0.16, 1.0),
@@ -285,64 +196,215 @@ pub fn sun(settings: &Settings) -> Light {
     }
 }
 
-/// Half the side of the broadleaf scene's square ground, in metres.
-pub const BROADLEAF_GROUND_HALF: f32 = 10.0;
+/// A scene under construction: ground, surfaces and textures, then trees.
+struct Builder {
+    mesh: Mesh,
+    surfaces: Vec<Surface>,
+    textures: Vec<Texture>,
+    trees: Vec<TreeInfo>,
+    /// Species already given surfaces: (name, bark surface, leaf surface).
+    species_surfaces: Vec<(String, u16, u16)>,
+    seed: u64,
+}
 
-/// The `broadleaf` scene (P1): one tree on a ground plane.
-pub fn broadleaf(settings: &Settings) -> Scene {
-    // Separate streams: textures never change with the tree, and vice versa.
-    let mut tex_rng = Pcg32::new(settings.seed, 1);
-    let mut tree_rng = Pcg32::new(settings.seed, 2);
-    let textures = alloc::vec![
-        ground_texture(&mut tex_rng),
-        bark_texture(&mut tex_rng),
-        leaf_texture(&mut tex_rng),
-    ];
-    let surfaces = alloc::vec![
-        Surface {
+impl Builder {
+    /// Start with a square textured ground of half-side `half` metres (two triangles, IDs 1 and 2).
+    fn new(seed: u64, half: f32) -> Builder {
+        let mut b = Builder {
+            mesh: Mesh::default(),
+            surfaces: Vec::new(),
+            textures: alloc::vec![ground_texture(&mut Pcg32::new(seed, TEXTURE_STREAM))],
+            trees: Vec::new(),
+            species_surfaces: Vec::new(),
+            seed,
+        };
+        b.surfaces.push(Surface {
             name: String::from("ground"),
-            material: material(1.0, 0.0, 0.0),
+            material: material(0.0, 0.0),
             texture: Some(0),
-            alpha_test: false
-        },
-        Surface {
-            name: String::from("bark"),
-            material: material(1.0, 0.05, 8.0),
-            texture: Some(1),
-            alpha_test: false
-        },
-        Surface {
-            name: String::from("leaf"),
-            material: material(1.0, 0.15, 24.0),
-            texture: Some(2),
-            alpha_test: true
-        },
-    ];
-    let mut mesh = Mesh::default();
-    // Ground first: two triangles, uv repeating every 2 m.
-    let g = BROADLEAF_GROUND_HALF;
-    let rep = g;
-    let a = mesh.vertex(Vec3::new(-g, 0.0, g), Vec3::Y, Vec2::new(0.0, 0.0));
-    let b = mesh.vertex(Vec3::new(g, 0.0, g), Vec3::Y, Vec2::new(rep, 0.0));
-    let c = mesh.vertex(Vec3::new(g, 0.0, -g), Vec3::Y, Vec2::new(rep, rep));
-    let d = mesh.vertex(Vec3::new(-g, 0.0, -g), Vec3::Y, Vec2::new(0.0, rep));
-    mesh.triangle(a, b, c, GROUND);
-    mesh.triangle(a, c, d, GROUND);
-    stem(&mut mesh, &mut tree_rng, 0, Vec3::ZERO, Vec3::Y, 5.2, 0.2);
-    Scene {
-        name: String::from("broadleaf"),
-        mesh,
-        surfaces,
-        textures,
-        camera: Camera {
-            eye: Vec3::new(1.5, 2.6, 11.0),
-            target: Vec3::new(0.6, 2.6, 0.0),
-            up: Vec3::Y,
-            fovy_deg: 45.0,
-            near: 0.5,
-            far: 60.0,
-        },
-        light: sun(settings),
-        sky: Vec3::new(0.62, 0.75, 0.9),
+            alpha_test: false,
+        });
+        let m = &mut b.mesh;
+        let rep = half / 2.0; // the texture repeats every 2 m
+        let v0 = m.vertex(Vec3::new(-half, 0.0, half), Vec3::Y, Vec2::new(0.0, 0.0));
+        let v1 = m.vertex(Vec3::new(half, 0.0, half), Vec3::Y, Vec2::new(rep, 0.0));
+        let v2 = m.vertex(Vec3::new(half, 0.0, -half), Vec3::Y, Vec2::new(rep, rep));
+        let v3 = m.vertex(Vec3::new(-half, 0.0, -half), Vec3::Y, Vec2::new(0.0, rep));
+        m.triangle(v0, v1, v2, 0);
+        m.triangle(v0, v2, v3, 0);
+        b
     }
+
+    fn surfaces_for(&mut self, sp: &Species) -> (u16, u16) {
+        if let Some((_, b, l)) = self.species_surfaces.iter().find(|(n, _, _)| *n == sp.name) {
+            return (*b, *l);
+        }
+        let k = PRESETS
+            .iter()
+            .position(|(n, _)| *n == sp.name)
+            .unwrap_or(PRESETS.len()) as u64;
+        let bark_tex = self.textures.len();
+        self.textures.push(bark_texture(
+            sp.bark_color,
+            &mut Pcg32::new(self.seed, TEXTURE_STREAM + 1 + 2 * k),
+        ));
+        self.textures.push(leaf_texture(
+            sp.leaf_shape,
+            sp.leaf_color,
+            &mut Pcg32::new(self.seed, TEXTURE_STREAM + 2 + 2 * k),
+        ));
+        let bark = self.surfaces.len() as u16;
+        self.surfaces.push(Surface {
+            name: format!("{}-bark", sp.name),
+            material: material(0.05, 8.0),
+            texture: Some(bark_tex),
+            alpha_test: false,
+        });
+        self.surfaces.push(Surface {
+            name: format!("{}-leaf", sp.name),
+            material: material(0.15, 24.0),
+            texture: Some(bark_tex + 1),
+            alpha_test: true,
+        });
+        self.species_surfaces
+            .push((sp.name.clone(), bark, bark + 1));
+        (bark, bark + 1)
+    }
+
+    /// Grow tree number `index` of `species` at `at` and append its triangles.
+    fn plant(
+        &mut self,
+        species: &str,
+        index: u64,
+        at: Vec3,
+        settings: &Settings,
+    ) -> Result<(), Error> {
+        let sp = Species::preset(species)?;
+        let (bark, leaf) = self.surfaces_for(&sp);
+        let mut rng = Pcg32::new(self.seed, TREE_STREAM + index);
+        let yaw = rng.range(0.0, 2.0 * PI);
+        let tree = weber_penn::grow(&sp, settings.detail, &mut rng, at, yaw)?;
+        let first = self.mesh.triangles.len();
+        weber_penn::mesh_tree(&tree, &settings.detail, &mut self.mesh, bark, leaf);
+        let stats = tree.stats();
+        self.trees.push(TreeInfo {
+            species: sp.name.clone(),
+            position: at,
+            stems: tree.stems.len(),
+            leaves: stats.leaves,
+            first_triangle: first,
+            triangles: self.mesh.triangles.len() - first,
+        });
+        Ok(())
+    }
+
+    fn finish(self, name: &str, camera: Camera, light: Light, sky: Vec3) -> Scene {
+        Scene {
+            name: name.to_string(),
+            mesh: self.mesh,
+            surfaces: self.surfaces,
+            textures: self.textures,
+            camera,
+            light,
+            sky,
+            trees: self.trees,
+        }
+    }
+}
+
+/// `broadleaf` (P1, Figs. 1–5): one quaking aspen on a 60 m ground, sun high to one side.
+pub fn broadleaf(s: &Settings) -> Result<Scene, Error> {
+    let mut b = Builder::new(s.seed, 30.0);
+    b.plant("quaking-aspen", 0, Vec3::ZERO, s)?;
+    let camera = Camera {
+        eye: Vec3::new(3.0, 5.5, 30.0),
+        target: Vec3::new(0.0, 7.0, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 40.0,
+        near: 0.5,
+        far: 200.0,
+    };
+    Ok(b.finish("broadleaf", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9)))
+}
+
+/// `poplars-sunset` (Fig. 6): a row of Lombardy poplars, 8 m apart along x
+/// from x = −16 (five by default),
+/// under a low warm sun from −x, so the shadows run along the ground and
+/// across the neighbouring trees.
+pub fn poplars_sunset(s: &Settings) -> Result<Scene, Error> {
+    let mut b = Builder::new(s.seed, 70.0);
+    let n = s.trees;
+    let mut place = Pcg32::new(s.seed, 3);
+    for i in 0..n {
+        // Fixed spots (tree 2 at x = 0), so adding a tree moves no other.
+        let x = (i as f32 - 2.0) * 8.0 + place.range(-0.8, 0.8);
+        let z = place.range(-1.0, 1.0);
+        b.plant("lombardy-poplar", i as u64, Vec3::new(x, 0.0, z), s)?;
+    }
+    let light = Light {
+        scene_ambient: Vec4::new(0.16, 0.14, 0.16, 1.0),
+        ambient: Vec4::new(0.10, 0.07, 0.09, 1.0),
+        diffuse: Vec4::new(1.0, 0.62, 0.36, 1.0),
+        specular: Vec4::new(0.3, 0.2, 0.1, 1.0),
+        to_light: sun_direction(s.sun_azimuth_deg, s.sun_elevation_deg),
+    };
+    let camera = Camera {
+        eye: Vec3::new(-30.0, 6.0, 44.0),
+        target: Vec3::new(2.0, 10.0, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 45.0,
+        near: 0.5,
+        far: 300.0,
+    };
+    Ok(b.finish("poplars-sunset", camera, light, Vec3::new(0.93, 0.64, 0.47)))
+}
+
+/// `willow-sunshine` (Fig. 7): one weeping willow in a high sun.
+pub fn willow_sunshine(s: &Settings) -> Result<Scene, Error> {
+    let mut b = Builder::new(s.seed, 30.0);
+    b.plant("weeping-willow", 0, Vec3::ZERO, s)?;
+    let camera = Camera {
+        eye: Vec3::new(4.0, 4.0, 27.0),
+        target: Vec3::new(0.0, 6.5, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 45.0,
+        near: 0.5,
+        far: 200.0,
+    };
+    Ok(b.finish(
+        "willow-sunshine",
+        camera,
+        daylight(s),
+        Vec3::new(0.55, 0.72, 0.95),
+    ))
+}
+
+/// `broadleaf-1m`: a grove of quaking aspens in rows of four, 10 m apart,
+/// every tree in view; the default 10 trees make over 1,000,000 triangles.
+pub fn broadleaf_1m(s: &Settings) -> Result<Scene, Error> {
+    let mut b = Builder::new(s.seed, 80.0);
+    let mut place = Pcg32::new(s.seed, 3);
+    for i in 0..s.trees {
+        let (row, col) = ((i / 4) as f32, (i % 4) as f32);
+        let x = (col - 1.5) * 10.0
+            + place.range(-1.5, 1.5)
+            + if row as u32 % 2 == 1 { 5.0 } else { 0.0 };
+        let z = -row * 10.0 + place.range(-1.5, 1.5);
+        b.plant("quaking-aspen", i as u64, Vec3::new(x, 0.0, z), s)?;
+    }
+    let rows = s.trees.div_ceil(4) as f32;
+    let camera = Camera {
+        eye: Vec3::new(0.0, 9.0 + 3.0 * rows, 20.0 + 6.0 * rows),
+        target: Vec3::new(0.0, 6.0, -5.0 * (rows - 1.0)),
+        up: Vec3::Y,
+        fovy_deg: 55.0,
+        near: 0.5,
+        far: 500.0,
+    };
+    Ok(b.finish(
+        "broadleaf-1m",
+        camera,
+        daylight(s),
+        Vec3::new(0.62, 0.75, 0.9),
+    ))
 }

@@ -10,7 +10,7 @@
 
 use crate::error::Error;
 use crate::gl::{self, ClipVertex, DepthBuffer, Fragment, Viewport};
-use crate::lighting::{gl_vertex_color, Terms};
+use crate::lighting::{GlLighting, Terms};
 use crate::math;
 use crate::scene::{Scene, MAX_TRIANGLES};
 use alloc::vec;
@@ -143,48 +143,124 @@ pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
 const UV: usize = 2;
 
 /// Draw every triangle of the scene with the depth test `GL_LESS` and the
-/// alpha test, calling `write(triangle_index, fragment)` for each fragment
-/// that passes both. `vary(triangle, corner)` gives the varyings after the uv.
+/// alpha test, calling `write(triangle_index, fragment, texel)` for each
+/// fragment that passes both (`texel`: the surface texture at the fragment,
+/// fetched when `with_texel` or the surface is alpha-tested). `vary(triangle, corner)` gives the varyings after the uv.
 fn draw<const N: usize>(
     scene: &Scene,
+    ws: &mut Workspace,
+    depth: &mut DepthBuffer,
     clip_from_world: &Mat4,
-    vp: Viewport,
+    with_texel: bool,
     vary: impl Fn(usize, usize) -> [f32; N],
-    mut write: impl FnMut(usize, &Fragment<N>),
+    mut write: impl FnMut(usize, &Fragment<N>, Option<Vec4>),
 ) {
     let mesh = &scene.mesh;
-    let clip: Vec<Vec4> = mesh
-        .positions
-        .iter()
-        .map(|p| *clip_from_world * p.extend(1.0))
-        .collect();
-    let mut depth = DepthBuffer::new(vp);
+    let vp = Viewport {
+        width: depth.width,
+        height: depth.height,
+    };
+    let clip_of = |v: u32| *clip_from_world * mesh.positions[v as usize].extend(1.0);
+    let projected = ws.projection(scene, clip_from_world, vp);
     for (ti, tri) in mesh.triangles.iter().enumerate() {
         let surface = &scene.surfaces[tri.surface as usize];
         let texture = surface.texture.map(|t| &scene.textures[t]);
-        let mut verts = [ClipVertex {
-            clip: Vec4::ZERO,
-            varyings: [0.0; N],
-        }; 3];
-        for (k, v) in verts.iter_mut().enumerate() {
+        let mut varyings = [[0.0; N]; 3];
+        for (k, v) in varyings.iter_mut().enumerate() {
             let vi = tri.v[k] as usize;
-            v.clip = clip[vi];
-            v.varyings = vary(ti, k);
-            v.varyings[0] = mesh.uvs[vi].x;
-            v.varyings[1] = mesh.uvs[vi].y;
+            *v = vary(ti, k);
+            v[0] = mesh.uvs[vi].x;
+            v[1] = mesh.uvs[vi].y;
         }
-        gl::rasterize(&verts, vp, &mut |f: &Fragment<N>| {
+        let mut fragment = |f: &Fragment<N>| {
+            // The texel is fetched once: the alpha test and GL_MODULATE read the same one.
+            let texel = match texture {
+                Some(t) if surface.alpha_test || with_texel => {
+                    Some(t.sample(f.varyings[0], f.varyings[1]))
+                }
+                _ => None,
+            };
             if surface.alpha_test {
-                if let Some(tex) = texture {
-                    if tex.sample(f.varyings[0], f.varyings[1]).w <= ALPHA_TEST_REF {
+                if let Some(t) = texel {
+                    if t.w <= ALPHA_TEST_REF {
                         return;
                     }
                 }
             }
             if depth.test_and_write(f.x, f.y, f.depth) {
-                write(ti, f);
+                write(ti, f, texel);
             }
-        });
+        };
+        let p = tri.v.map(|v| projected[v as usize]);
+        if p.iter().all(|q| q.inv_w != 0.0) {
+            gl::rasterize_projected(&p, &varyings, vp, &mut fragment);
+        } else {
+            let verts = [0, 1, 2].map(|k| ClipVertex {
+                clip: clip_of(tri.v[k]),
+                varyings: varyings[k],
+            });
+            gl::rasterize(&verts, vp, &mut fragment);
+        }
+    }
+}
+
+/// Buffers the passes of one render share. Only allocations and the camera's
+/// vertex projection are reused (the projection only when the transform and
+/// viewport are exactly the same), so a pass gives the same bits with a new
+/// workspace or a used one.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    projected: Vec<gl::Projected>,
+    projected_for: Option<(Mat4, Viewport)>,
+    depth: Vec<f32>,
+    owner: Vec<u16>,
+    lit: Vec<[f32; 8]>,
+}
+
+/// Marks a vertex outside the clip volume in [`Workspace`]'s projection
+/// (`inv_w = 0` is never the value of a projected vertex).
+const OUTSIDE: gl::Projected = gl::Projected {
+    fx: 0,
+    fy: 0,
+    z: 0.0,
+    inv_w: 0.0,
+};
+
+impl Workspace {
+    /// Each vertex inside the clip volume projected once for all its triangles;
+    /// [`OUTSIDE`] for the others.
+    fn projection(&mut self, scene: &Scene, m: &Mat4, vp: Viewport) -> &[gl::Projected] {
+        let key = Some((*m, vp));
+        if self.projected_for != key {
+            let positions = &scene.mesh.positions;
+            self.projected.clear();
+            self.projected.extend(positions.iter().map(|p| {
+                let c = *m * p.extend(1.0);
+                if c.is_finite() && gl::inside_clip_volume(c) {
+                    gl::project(c, vp)
+                } else {
+                    OUTSIDE
+                }
+            }));
+            self.projected_for = key;
+        }
+        &self.projected
+    }
+
+    /// A depth buffer cleared to [`gl::DEPTH_CLEAR`], reusing the allocation.
+    fn take_depth(&mut self, vp: Viewport) -> DepthBuffer {
+        let mut data = core::mem::take(&mut self.depth);
+        data.clear();
+        data.resize((vp.width * vp.height) as usize, gl::DEPTH_CLEAR);
+        DepthBuffer {
+            width: vp.width,
+            height: vp.height,
+            data,
+        }
+    }
+
+    fn give_depth(&mut self, d: DepthBuffer) {
+        self.depth = d.data;
     }
 }
 
@@ -205,30 +281,38 @@ pub struct SzBuffer {
 /// polygon with depth test, each filled with its IDcolor".
 pub fn s1_sz_buffer(scene: &Scene, size: u32) -> Result<SzBuffer, Error> {
     scene.validate()?;
+    sz_pass(scene, size, &mut Workspace::default())
+}
+
+/// S1 for a scene already validated.
+pub(crate) fn sz_pass(scene: &Scene, size: u32, ws: &mut Workspace) -> Result<SzBuffer, Error> {
     let vp = Viewport {
         width: size,
         height: size,
     };
     let clip_from_world = light_clip_from_world(scene);
     let mut ids = id_pixmap(size, size);
-    let mut depth = vec![gl::DEPTH_CLEAR; (size * size) as usize];
     let colors: Vec<[u8; 3]> = (0..scene.mesh.triangles.len())
         .map(idcolor_from_index)
         .collect::<Result<_, _>>()?;
+    // The SZ depth is the pass's depth buffer itself: every fragment that
+    // writes an IDcolor has just written its depth there.
+    let mut depth = DepthBuffer::new(vp);
     {
         let px = ids.pixels_mut();
         draw::<UV>(
             scene,
+            ws,
+            &mut depth,
             &clip_from_world,
-            vp,
+            false,
             |_, _| [0.0; UV],
-            |ti, f| {
-                let i = gl::image_index(f.x, f.y, vp);
-                px[i] = id_pixel(colors[ti]);
-                depth[i] = f.depth;
+            |ti, f, _| {
+                px[gl::image_index(f.x, f.y, vp)] = id_pixel(colors[ti]);
             },
         );
     }
+    let depth = depth.data;
     Ok(SzBuffer {
         ids,
         depth,
@@ -253,6 +337,11 @@ pub struct ScBuffer {
 /// coordinates of its visible point".
 pub fn s2_sc_buffer(scene: &Scene, vp: Viewport) -> Result<ScBuffer, Error> {
     scene.validate()?;
+    sc_pass(scene, vp, &mut Workspace::default())
+}
+
+/// S2 for a scene already validated.
+pub(crate) fn sc_pass(scene: &Scene, vp: Viewport, ws: &mut Workspace) -> Result<ScBuffer, Error> {
     let clip_from_world = scene
         .camera
         .clip_from_world(vp.width as f32 / vp.height as f32);
@@ -264,20 +353,24 @@ pub fn s2_sc_buffer(scene: &Scene, vp: Viewport) -> Result<ScBuffer, Error> {
     let mesh = &scene.mesh;
     {
         let px = ids.pixels_mut();
+        let mut depth = ws.take_depth(vp);
         draw::<5>(
             scene,
+            ws,
+            &mut depth,
             &clip_from_world,
-            vp,
+            false,
             |ti, k| {
                 let p = mesh.positions[mesh.triangles[ti].v[k] as usize];
                 [0.0, 0.0, p.x, p.y, p.z]
             },
-            |ti, f| {
+            |ti, f, _| {
                 let i = gl::image_index(f.x, f.y, vp);
                 px[i] = id_pixel(colors[ti]);
                 position[i] = Vec3::new(f.varyings[2], f.varyings[3], f.varyings[4]);
             },
         );
+        ws.give_depth(depth);
     }
     Ok(ScBuffer {
         ids,
@@ -319,6 +412,11 @@ impl Image {
 /// (perspective-correct), texture `GL_MODULATE`, alpha test, depth `GL_LESS`.
 pub fn render_lit(scene: &Scene, vp: Viewport, terms: Terms) -> Result<Image, Error> {
     scene.validate()?;
+    Ok(lit_pass(scene, vp, terms, &mut Workspace::default()))
+}
+
+/// S3/S4 for a scene already validated.
+pub(crate) fn lit_pass(scene: &Scene, vp: Viewport, terms: Terms, ws: &mut Workspace) -> Image {
     let clip_from_world = scene
         .camera
         .clip_from_world(vp.width as f32 / vp.height as f32);
@@ -326,21 +424,57 @@ pub fn render_lit(scene: &Scene, vp: Viewport, terms: Terms) -> Result<Image, Er
     let sky = [scene.sky.x, scene.sky.y, scene.sky.z];
     let mut rgb = vec![sky; (vp.width * vp.height) as usize];
     let mesh = &scene.mesh;
+    // Per-vertex lighting, evaluated once per vertex for the surface of the
+    // first triangle that uses it; a corner of a triangle with another
+    // surface is lit on its own. Same function, same inputs: the same bits
+    // as lighting every corner.
+    let lighting = GlLighting::new(eye_z, &scene.light);
+    let light_vertex = |v: usize, surface: u16| {
+        let n = mesh.normals[v];
+        let mat = &scene.surfaces[surface as usize].material;
+        let front = lighting.color(n, mat, terms);
+        let back = lighting.color(-n, mat, terms);
+        [
+            front.x, front.y, front.z, front.w, back.x, back.y, back.z, back.w,
+        ]
+    };
+    let varyings = |c: [f32; 8]| [0.0, 0.0, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]];
+    let mut owner = core::mem::take(&mut ws.owner);
+    owner.clear();
+    owner.resize(mesh.positions.len(), u16::MAX);
+    for tri in &mesh.triangles {
+        for &v in &tri.v {
+            if owner[v as usize] == u16::MAX {
+                owner[v as usize] = tri.surface;
+            }
+        }
+    }
+    let mut lit = core::mem::take(&mut ws.lit);
+    lit.clear();
+    lit.extend(owner.iter().enumerate().map(|(v, &s)| {
+        if s == u16::MAX {
+            [0.0; 8]
+        } else {
+            light_vertex(v, s)
+        }
+    }));
+    let mut depth = ws.take_depth(vp);
     draw::<10>(
         scene,
+        ws,
+        &mut depth,
         &clip_from_world,
-        vp,
+        true,
         |ti, k| {
             let tri = mesh.triangles[ti];
-            let n = mesh.normals[tri.v[k] as usize];
-            let mat = &scene.surfaces[tri.surface as usize].material;
-            let front = gl_vertex_color(n, eye_z, mat, &scene.light, terms);
-            let back = gl_vertex_color(-n, eye_z, mat, &scene.light, terms);
-            [
-                0.0, 0.0, front.x, front.y, front.z, front.w, back.x, back.y, back.z, back.w,
-            ]
+            let v = tri.v[k] as usize;
+            varyings(if owner[v] == tri.surface {
+                lit[v]
+            } else {
+                light_vertex(v, tri.surface)
+            })
         },
-        |ti, f| {
+        |_, f, texel| {
             let o = if f.front_facing { 2 } else { 6 };
             let c = Vec4::new(
                 f.varyings[o],
@@ -348,20 +482,18 @@ pub fn render_lit(scene: &Scene, vp: Viewport, terms: Terms) -> Result<Image, Er
                 f.varyings[o + 2],
                 f.varyings[o + 3],
             );
-            let surface = &scene.surfaces[mesh.triangles[ti].surface as usize];
-            let t = match surface.texture {
-                Some(t) => scene.textures[t].sample(f.varyings[0], f.varyings[1]),
-                None => Vec4::ONE,
-            };
-            let m = c * t;
+            let m = c * texel.unwrap_or(Vec4::ONE);
             rgb[gl::image_index(f.x, f.y, vp)] = [m.x, m.y, m.z];
         },
     );
-    Ok(Image {
+    ws.give_depth(depth);
+    ws.owner = owner;
+    ws.lit = lit;
+    Image {
         width: vp.width,
         height: vp.height,
         rgb,
-    })
+    }
 }
 
 /// Paper S3 (§1.2 step 3, Fig. 3): image A, "local illumination with the basic OpenGL functions".

@@ -1,15 +1,21 @@
 //! Render settings: every knob a scene or a user may turn, with its range.
 //!
-//! Each key, its type, default and range is listed in `spec/scene-settings.md`.
-//! A value that does not parse, is not finite, or is out of range is refused
-//! with [`Error::BadSetting`]; an unknown key with [`Error::UnknownSetting`].
+//! Each scene has its own defaults ([`crate::scenes::default_settings`]); the
+//! command line applies `--set KEY=VALUE` on top. Every key, its type and range
+//! is listed in `spec/scene-settings.md`. A value that does not parse, is not
+//! finite, or is out of range is refused with [`Error::BadSetting`]; an
+//! unknown key with [`Error::UnknownSetting`].
 
 use crate::error::Error;
+use crate::weber_penn::{Detail, MAX_LEVELS};
 use alloc::format;
 use alloc::string::{String, ToString};
+use alloc::vec::Vec;
 
 /// Largest image or SZ-buffer side accepted (see [`crate::gl::MAX_VIEWPORT_SIDE`]).
 pub const MAX_SIDE: u32 = crate::gl::MAX_VIEWPORT_SIDE;
+/// Most trees a scene's `trees` setting may ask for.
+pub const MAX_TREES: u32 = 1000;
 
 /// The settings of one render.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,16 +32,25 @@ pub struct Settings {
     pub sun_azimuth_deg: f32,
     /// Sun elevation in degrees above the horizon (`sun-elevation`, (0, 90]).
     pub sun_elevation_deg: f32,
+    /// Trees in scenes that plant several (`trees`, 1..=1000).
+    pub trees: u32,
+    /// Level of detail of every tree (`leaf-density`, `stem-levels`, `stem-sides`, `stem-segments`).
+    pub detail: Detail,
 }
 
 /// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 6] = [
+pub const KEYS: [&str; 11] = [
     "width",
     "height",
     "seed",
     "sz-size",
     "sun-azimuth",
     "sun-elevation",
+    "trees",
+    "leaf-density",
+    "stem-levels",
+    "stem-sides",
+    "stem-segments",
 ];
 
 impl Default for Settings {
@@ -47,6 +62,8 @@ impl Default for Settings {
             sz_size: 2048,
             sun_azimuth_deg: -50.0,
             sun_elevation_deg: 50.0,
+            trees: 1,
+            detail: Detail::default(),
         }
     }
 }
@@ -59,12 +76,13 @@ fn bad(key: &str, value: &str, reason: &str) -> Error {
     }
 }
 
-fn parse_side(key: &str, value: &str) -> Result<u32, Error> {
+fn parse_int(key: &str, value: &str, lo: u32, hi: u32) -> Result<u32, Error> {
     let v: u32 = value
+        .trim()
         .parse()
         .map_err(|_| bad(key, value, "not a whole number"))?;
-    if v == 0 || v > MAX_SIDE {
-        return Err(bad(key, value, &format!("must be in 1..={MAX_SIDE}")));
+    if v < lo || v > hi {
+        return Err(bad(key, value, &format!("must be in {lo}..={hi}")));
     }
     Ok(v)
 }
@@ -77,13 +95,37 @@ fn parse_finite(key: &str, value: &str) -> Result<f32, Error> {
     Ok(v)
 }
 
+fn parse_levels(key: &str, value: &str, lo: u32, hi: u32) -> Result<[u32; MAX_LEVELS], Error> {
+    let parts: Vec<&str> = value.split(',').collect();
+    if parts.len() != MAX_LEVELS {
+        return Err(bad(
+            key,
+            value,
+            &format!("needs {MAX_LEVELS} comma-separated values, one per stem level"),
+        ));
+    }
+    let mut out = [0; MAX_LEVELS];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = parse_int(key, p, lo, hi)
+            .map_err(|_| bad(key, value, &format!("each value must be in {lo}..={hi}")))?;
+    }
+    Ok(out)
+}
+
+fn join(v: &[u32]) -> String {
+    v.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 impl Settings {
     /// Set `key` to `value` (both as typed on the command line).
     pub fn apply(&mut self, key: &str, value: &str) -> Result<(), Error> {
         match key {
-            "width" => self.width = parse_side(key, value)?,
-            "height" => self.height = parse_side(key, value)?,
-            "sz-size" => self.sz_size = parse_side(key, value)?,
+            "width" => self.width = parse_int(key, value, 1, MAX_SIDE)?,
+            "height" => self.height = parse_int(key, value, 1, MAX_SIDE)?,
+            "sz-size" => self.sz_size = parse_int(key, value, 1, MAX_SIDE)?,
             "seed" => {
                 self.seed = value
                     .parse()
@@ -107,20 +149,36 @@ impl Settings {
                 }
                 self.sun_elevation_deg = v;
             }
+            "trees" => self.trees = parse_int(key, value, 1, MAX_TREES)?,
+            "leaf-density" => {
+                let v = parse_finite(key, value)?;
+                if !(0.0..=8.0).contains(&v) {
+                    return Err(bad(key, value, "must be in 0..=8"));
+                }
+                self.detail.leaf_density = v;
+            }
+            "stem-levels" => self.detail.stem_levels = parse_int(key, value, 1, MAX_LEVELS as u32)?,
+            "stem-sides" => self.detail.sides = parse_levels(key, value, 3, 64)?,
+            "stem-segments" => self.detail.segments = parse_levels(key, value, 0, 64)?,
             _ => return Err(Error::UnknownSetting(key.to_string())),
         }
         Ok(())
     }
 
     /// `(key, value)` pairs of every setting, in [`KEYS`] order, for the manifest.
-    pub fn entries(&self) -> [(&'static str, String); 6] {
-        [
+    pub fn entries(&self) -> Vec<(&'static str, String)> {
+        alloc::vec![
             ("width", self.width.to_string()),
             ("height", self.height.to_string()),
             ("seed", self.seed.to_string()),
             ("sz-size", self.sz_size.to_string()),
             ("sun-azimuth", format!("{}", self.sun_azimuth_deg)),
             ("sun-elevation", format!("{}", self.sun_elevation_deg)),
+            ("trees", self.trees.to_string()),
+            ("leaf-density", format!("{}", self.detail.leaf_density)),
+            ("stem-levels", self.detail.stem_levels.to_string()),
+            ("stem-sides", join(&self.detail.sides)),
+            ("stem-segments", join(&self.detail.segments)),
         ]
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::error::Error;
 use crate::gl::Viewport;
+use crate::lighting::Terms;
 use crate::scene::Scene;
 use crate::section1::{self, id_at, to_u8, Image};
 use crate::settings::Settings;
@@ -96,9 +97,10 @@ fn id_stage(name: &'static str, ids: &Pixmap) -> Stage {
     let n = (ids.width() * ids.height()) as usize;
     let mut data = Vec::with_capacity(n * 3);
     let mut view = Vec::with_capacity(n * 3);
-    for i in 0..n {
-        let id = id_at(ids, i);
-        data.extend_from_slice(&[(id >> 16) as u8, (id >> 8) as u8, id as u8]);
+    // Opaque pixels: the RGBA bytes hold the IDcolor exactly.
+    for px in ids.data().chunks_exact(4) {
+        let id = (px[0] as u32) << 16 | (px[1] as u32) << 8 | px[2] as u32;
+        data.extend_from_slice(&px[..3]);
         view.extend_from_slice(&id_view_color(id));
     }
     Stage {
@@ -155,8 +157,9 @@ pub fn render_section1(
         height: settings.height,
     };
     let mut out = Vec::with_capacity(8);
+    let mut ws = section1::Workspace::default();
 
-    let sz = section1::s1_sz_buffer(scene, settings.sz_size)?;
+    let sz = section1::sz_pass(scene, settings.sz_size, &mut ws)?;
     out.push(id_stage("sz-id", &sz.ids));
     progress("sz-id");
     out.push(Stage {
@@ -178,7 +181,7 @@ pub fn render_section1(
     });
     progress("sz-depth");
 
-    let sc = section1::s2_sc_buffer(scene, vp)?;
+    let sc = section1::sc_pass(scene, vp, &mut ws)?;
     out.push(id_stage("sc-id", &sc.ids));
     progress("sc-id");
     let (lo, hi) = bounds(scene);
@@ -204,10 +207,10 @@ pub fn render_section1(
     });
     progress("sc-position");
 
-    let a = section1::s3_image_a(scene, vp)?;
+    let a = section1::lit_pass(scene, vp, Terms::Full, &mut ws);
     out.push(image_stage("a", &a));
     progress("a");
-    let b = section1::s4_image_b(scene, vp)?;
+    let b = section1::lit_pass(scene, vp, Terms::AmbientOnly, &mut ws);
     out.push(image_stage("b", &b));
     progress("b");
 

@@ -25,7 +25,10 @@ fn stderr(o: &Output) -> String {
 fn scenes_lists_the_built_in_scenes() {
     let o = sylva(&["scenes"]);
     assert!(o.status.success());
-    assert_eq!(String::from_utf8_lossy(&o.stdout), "broadleaf\n");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout),
+        "broadleaf\npoplars-sunset\nwillow-sunshine\nbroadleaf-1m\n"
+    );
 }
 
 #[test]

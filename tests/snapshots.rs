@@ -1,20 +1,12 @@
-//! Snapshots of every §1 stage of `broadleaf` at 160×120 (SZ-buffer 512²):
-//! a text summary (size, per-channel min/max/mean, digest) and the PNG view,
-//! stored in the top-level `snapshots/` folder. A changed snapshot is a
-//! decision: review the image, then say why in the commit message.
+//! Snapshots of every §1 stage of `broadleaf`, `poplars-sunset` and
+//! `willow-sunshine` at 160×120 (SZ-buffer 512²): a text summary (size,
+//! per-channel min/max/mean, digest) and the PNG view, stored in the
+//! top-level `snapshots/` folder. A changed snapshot is a decision: review
+//! the image, then say why in the commit message.
 
 use std::fmt::Write as _;
 use sylva::scenes;
-use sylva::settings::Settings;
 use sylva::stages::{render_section1, Stage, StageData, SECTION1_STAGES};
-
-fn settings() -> Settings {
-    let mut s = Settings::default();
-    s.apply("width", "160").unwrap();
-    s.apply("height", "120").unwrap();
-    s.apply("sz-size", "512").unwrap();
-    s
-}
 
 fn summary(st: &Stage) -> String {
     let mut out = String::new();
@@ -54,10 +46,12 @@ fn png(st: &Stage) -> Vec<u8> {
     bytes
 }
 
-#[test]
-fn broadleaf_every_stage() {
-    let s = settings();
-    let scene = scenes::build("broadleaf", &s).unwrap();
+fn snapshot_scene(name: &str) {
+    let mut s = scenes::default_settings(name).unwrap();
+    s.apply("width", "160").unwrap();
+    s.apply("height", "120").unwrap();
+    s.apply("sz-size", "512").unwrap();
+    let scene = scenes::build(name, &s).unwrap();
     let stages = render_section1(&scene, &s, &mut |_| {}).unwrap();
     assert_eq!(
         stages.iter().map(|st| st.name).collect::<Vec<_>>(),
@@ -69,8 +63,23 @@ fn broadleaf_every_stage() {
     settings.set_omit_expression(true);
     settings.bind(|| {
         for st in &stages {
-            insta::assert_snapshot!(format!("broadleaf-{}", st.name), summary(st));
-            insta::assert_binary_snapshot!(&format!("broadleaf-{}-view.png", st.name), png(st));
+            insta::assert_snapshot!(format!("{name}-{}", st.name), summary(st));
+            insta::assert_binary_snapshot!(&format!("{name}-{}-view.png", st.name), png(st));
         }
     });
+}
+
+#[test]
+fn broadleaf_every_stage() {
+    snapshot_scene("broadleaf");
+}
+
+#[test]
+fn poplars_sunset_every_stage() {
+    snapshot_scene("poplars-sunset");
+}
+
+#[test]
+fn willow_sunshine_every_stage() {
+    snapshot_scene("willow-sunshine");
 }

@@ -1,9 +1,9 @@
-//! The `sylva` command line: list, render and benchmark the built-in scenes.
+//! The `sylva` command line: list, render, export and benchmark the built-in scenes.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use sylva::output::{write_render, RunInfo};
+use sylva::output::{write_export, write_render, RunInfo};
 use sylva::scenes::{self, SCENES};
 use sylva::settings::Settings;
 use sylva::stages::render_section1;
@@ -12,9 +12,10 @@ use sylva::Error;
 const USAGE: &str = "usage:
   sylva scenes
   sylva render (SCENE | --all) [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
+  sylva export SCENE [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
   sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...";
 
-/// A command-line mistake: message and exit code 2.
+/// A command-line mistake or a refused input: message and exit code 2.
 struct Usage(String);
 
 impl From<Error> for Usage {
@@ -23,17 +24,30 @@ impl From<Error> for Usage {
     }
 }
 
-struct RenderArgs {
+struct Args {
     scenes: Vec<String>,
     out: PathBuf,
-    settings: Settings,
+    /// `(key, value)` pairs from the command line, applied over each scene's defaults.
+    sets: Vec<(String, String)>,
     runs: u32,
 }
 
-fn parse_render(args: &[String], allow_all: bool) -> Result<RenderArgs, Usage> {
+impl Args {
+    /// The scene's defaults with the command line's settings applied.
+    fn settings(&self, scene: &str) -> Result<Settings, Usage> {
+        let mut s = scenes::default_settings(scene)?;
+        for (k, v) in &self.sets {
+            s.apply(k, v)?;
+        }
+        Ok(s)
+    }
+}
+
+/// Parse `[SCENE | --all] [--out DIR] [--width W] [--height H] [--set K=V]... [--runs N]`.
+fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usage> {
     let mut scenes_wanted = Vec::new();
     let mut out = PathBuf::from("out");
-    let mut settings = Settings::default();
+    let mut sets: Vec<(String, String)> = Vec::new();
     let mut runs = 3;
     let mut i = 0;
     let value = |i: usize, flag: &str| -> Result<String, Usage> {
@@ -49,15 +63,11 @@ fn parse_render(args: &[String], allow_all: bool) -> Result<RenderArgs, Usage> {
                 out = PathBuf::from(value(i, a)?);
                 i += 1;
             }
-            "--width" => {
-                settings.apply("width", &value(i, a)?)?;
+            "--width" | "--height" => {
+                sets.push((a[2..].to_string(), value(i, a)?));
                 i += 1;
             }
-            "--height" => {
-                settings.apply("height", &value(i, a)?)?;
-                i += 1;
-            }
-            "--runs" if !allow_all => {
+            "--runs" if allow_runs => {
                 let v = value(i, a)?;
                 runs = v.parse().ok().filter(|n| *n > 0).ok_or_else(|| {
                     Usage(format!("--runs: '{v}' is not a positive whole number"))
@@ -69,7 +79,7 @@ fn parse_render(args: &[String], allow_all: bool) -> Result<RenderArgs, Usage> {
                 let (k, v) = kv
                     .split_once('=')
                     .ok_or_else(|| Usage(format!("--set wants KEY=VALUE, got '{kv}'")))?;
-                settings.apply(k, v)?;
+                sets.push((k.to_string(), v.to_string()));
                 i += 1;
             }
             _ if a.starts_with('-') => return Err(Usage(format!("unknown option '{a}'"))),
@@ -85,55 +95,90 @@ fn parse_render(args: &[String], allow_all: bool) -> Result<RenderArgs, Usage> {
     if scenes_wanted.is_empty() {
         return Err(Usage(String::from("no scene named (see `sylva scenes`)")));
     }
-    Ok(RenderArgs {
+    let parsed = Args {
         scenes: scenes_wanted,
         out,
-        settings,
+        sets,
         runs,
-    })
+    };
+    // Refuse a bad setting before any work, for every scene asked for.
+    for name in &parsed.scenes {
+        parsed.settings(name)?;
+    }
+    Ok(parsed)
 }
 
 fn render(args: &[String]) -> Result<(), Usage> {
-    let ra = parse_render(args, true)?;
-    for name in &ra.scenes {
-        let scene = scenes::build(name, &ra.settings)?;
+    let a = parse(args, true, false)?;
+    for name in &a.scenes {
+        let settings = a.settings(name)?;
+        let t0 = Instant::now();
+        let scene = scenes::build(name, &settings)?;
         eprintln!(
-            "sylva: {name}: {} triangles, {}x{}",
+            "sylva: {name}: {} triangles, {}x{} (scene built in {:.3} s)",
             scene.mesh.triangles.len(),
-            ra.settings.width,
-            ra.settings.height
+            settings.width,
+            settings.height,
+            t0.elapsed().as_secs_f64()
         );
         let mut last = Instant::now();
         let mut seconds = Vec::new();
-        let stages = render_section1(&scene, &ra.settings, &mut |stage| {
+        let stages = render_section1(&scene, &settings, &mut |stage| {
             let now = Instant::now();
             let s = (now - last).as_secs_f64();
             seconds.push(s);
             eprintln!("sylva: {name}: {stage} ({s:.3} s)");
             last = now;
         })?;
-        let entries = ra.settings.entries();
+        let entries = settings.entries();
         let info = RunInfo {
-            scene: name,
+            scene: &scene,
             settings: &entries,
-            triangles: scene.mesh.triangles.len(),
             seconds: &seconds,
         };
-        let dir = write_render(&ra.out, &info, &stages)?;
+        let dir = write_render(&a.out, &info, &stages)?;
         eprintln!("sylva: {name}: wrote {}", dir.display());
     }
     Ok(())
 }
 
+fn export(args: &[String]) -> Result<(), Usage> {
+    let a = parse(args, false, false)?;
+    for name in &a.scenes {
+        let settings = a.settings(name)?;
+        let scene = scenes::build(name, &settings)?;
+        let dir = write_export(&a.out, &scene, &settings)?;
+        eprintln!(
+            "sylva: {name}: exported {} triangles to {}",
+            scene.mesh.triangles.len(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+/// Peak resident memory of this process in KiB (`VmHWM` of /proc/self/status), if the OS reports it.
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
 fn bench(args: &[String]) -> Result<(), Usage> {
-    let ra = parse_render(args, false)?;
-    for name in &ra.scenes {
-        let scene = scenes::build(name, &ra.settings)?;
+    let a = parse(args, false, true)?;
+    if cfg!(debug_assertions) {
+        eprintln!("sylva: warning: this is a debug build; benchmark with `cargo run --release -- bench …`");
+    }
+    for name in &a.scenes {
+        let settings = a.settings(name)?;
+        let t0 = Instant::now();
+        let scene = scenes::build(name, &settings)?;
+        let build = t0.elapsed().as_secs_f64();
         let mut totals: Vec<(&'static str, Vec<f64>)> = Vec::new();
-        for _ in 0..ra.runs {
+        for _ in 0..a.runs {
             let mut last = Instant::now();
             let mut k = 0;
-            render_section1(&scene, &ra.settings, &mut |stage| {
+            render_section1(&scene, &settings, &mut |stage| {
                 let now = Instant::now();
                 if totals.len() <= k {
                     totals.push((stage, Vec::new()));
@@ -144,21 +189,28 @@ fn bench(args: &[String]) -> Result<(), Usage> {
             })?;
         }
         println!(
-            "scene {name}: {} triangles, {}x{}, sz-size {}, {} runs (median seconds)",
+            "scene {name}: {} triangles, {}x{} = {} pixels, sz-size {} = {} texels, {} runs (median seconds)",
             scene.mesh.triangles.len(),
-            ra.settings.width,
-            ra.settings.height,
-            ra.settings.sz_size,
-            ra.runs
+            settings.width,
+            settings.height,
+            settings.width as u64 * settings.height as u64,
+            settings.sz_size,
+            settings.sz_size as u64 * settings.sz_size as u64,
+            a.runs
         );
+        println!("  {:<12} {build:.4}", "scene build");
         let mut total = 0.0;
         for (stage, mut t) in totals {
-            t.sort_by(|a, b| a.total_cmp(b));
+            t.sort_by(|x, y| x.total_cmp(y));
             let median = t[t.len() / 2];
             total += median;
             println!("  {stage:<12} {median:.4}");
         }
-        println!("  {:<12} {total:.4}", "total");
+        println!("  {:<12} {total:.4}", "render");
+        match peak_rss_kib() {
+            Some(k) => println!("  peak memory  {:.1} MiB", k as f64 / 1024.0),
+            None => println!("  peak memory  (not reported by this OS)"),
+        }
     }
     Ok(())
 }
@@ -172,6 +224,7 @@ fn run(args: &[String]) -> Result<(), Usage> {
             Ok(())
         }
         Some("render") => render(&args[1..]),
+        Some("export") => export(&args[1..]),
         Some("bench") => bench(&args[1..]),
         Some("--help") | Some("-h") | Some("help") => {
             println!("{USAGE}");

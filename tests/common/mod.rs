@@ -105,6 +105,7 @@ pub fn ground_scene(h: f32, extra: &[[Vec3; 3]], az: f32, el: f32, camera: Camer
         camera,
         light: light(az, el),
         sky: Vec3::new(0.5, 0.6, 0.7),
+        trees: Vec::new(),
     }
 }
 
