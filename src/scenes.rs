@@ -392,7 +392,9 @@ pub fn broadleaf_1m(s: &Settings) -> Result<Scene, Error> {
         let z = -row * 10.0 + place.range(-1.5, 1.5);
         b.plant("quaking-aspen", i as u64, Vec3::new(x, 0.0, z), s)?;
     }
-    let rows = s.trees.div_ceil(4) as f32;
+    // The camera frames the default three rows whatever the count, so
+    // scaling runs with fewer trees see the same view.
+    let rows = 3.0;
     let camera = Camera {
         eye: Vec3::new(0.0, 9.0 + 3.0 * rows, 20.0 + 6.0 * rows),
         target: Vec3::new(0.0, 6.0, -5.0 * (rows - 1.0)),

@@ -451,13 +451,22 @@ pub(crate) fn lit_pass(scene: &Scene, vp: Viewport, terms: Terms, ws: &mut Works
     }
     let mut lit = core::mem::take(&mut ws.lit);
     lit.clear();
-    lit.extend(owner.iter().enumerate().map(|(v, &s)| {
-        if s == u16::MAX {
-            [0.0; 8]
-        } else {
-            light_vertex(v, s)
+    // A vertex with the same normal (to the bit) and surface as the one
+    // before it (the four corners of a leaf) gets the same colours: same
+    // inputs, same bits.
+    let bits = |n: Vec3| n.to_array().map(f32::to_bits);
+    let mut prev: Option<(Vec3, u16, [f32; 8])> = None;
+    for (v, &s) in owner.iter().enumerate() {
+        let c = match prev {
+            _ if s == u16::MAX => [0.0; 8],
+            Some((n, ps, c)) if ps == s && bits(n) == bits(mesh.normals[v]) => c,
+            _ => light_vertex(v, s),
+        };
+        if s != u16::MAX {
+            prev = Some((mesh.normals[v], s, c));
         }
-    }));
+        lit.push(c);
+    }
     let mut depth = ws.take_depth(vp);
     draw::<10>(
         scene,

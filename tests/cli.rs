@@ -186,3 +186,49 @@ fn bad_input_exits_2_with_a_clear_error_and_writes_nothing() {
         "bad input wrote files"
     );
 }
+
+/// `broadleaf-1m` holds at least 1,000,000 triangles with their centroid in view.
+#[test]
+fn broadleaf_1m_has_a_million_triangles_in_view() {
+    let s = sylva::scenes::default_settings("broadleaf-1m").unwrap();
+    let scene = sylva::scenes::build("broadleaf-1m", &s).unwrap();
+    let in_view = scene.triangles_in_view(s.width as f32 / s.height as f32);
+    assert!(in_view >= 1_000_000, "{in_view} triangles in view");
+    let leaves: usize = scene.trees.iter().map(|t| 2 * t.leaves).sum();
+    assert!(leaves > 500_000, "{leaves} leaf triangles");
+}
+
+/// `sylva bench` prints every stage, the triangle and pixel counts and peak memory.
+#[test]
+fn bench_reports_stages_counts_and_memory() {
+    let o = sylva(&[
+        "bench",
+        "broadleaf",
+        "--runs",
+        "1",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--set",
+        "sz-size=64",
+        "--set",
+        "leaf-density=0.1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "triangles",
+        "32x24 = 768 pixels",
+        "sz-size 64 = 4096 texels",
+        "sz-id",
+        "final",
+        "render",
+        "peak memory",
+    ] {
+        assert!(
+            out.contains(needle),
+            "bench output lacks {needle:?}:\n{out}"
+        );
+    }
+}

@@ -60,3 +60,46 @@ fn fnv1a64_reference_values() {
     assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
     assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
 }
+
+/// The render's shared workspace changes no bit: the pipeline's stages equal
+/// the public step functions run one by one with fresh buffers.
+#[test]
+fn shared_workspace_equals_separate_steps() {
+    use sylva::gl::Viewport;
+    use sylva::section1::*;
+    let s = small();
+    let scene = scenes::build("broadleaf", &s).unwrap();
+    let stages = render_section1(&scene, &s, &mut |_| {}).unwrap();
+    let vp = Viewport {
+        width: s.width,
+        height: s.height,
+    };
+    let sz = s1_sz_buffer(&scene, s.sz_size).unwrap();
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    let a = s3_image_a(&scene, vp).unwrap();
+    let b = s4_image_b(&scene, vp).unwrap();
+    let f32s = |st: &sylva::stages::Stage| match &st.data {
+        sylva::stages::StageData::F32 { data, .. } => data.clone(),
+        _ => panic!("not f32"),
+    };
+    assert_eq!(f32s(&stages[1]), sz.depth);
+    assert_eq!(
+        f32s(&stages[4]),
+        a.rgb.iter().flatten().copied().collect::<Vec<_>>()
+    );
+    assert_eq!(
+        f32s(&stages[5]),
+        b.rgb.iter().flatten().copied().collect::<Vec<_>>()
+    );
+    let mask = shadow_mask(&sc, &sz);
+    let fin = s5_composite(&a.to_pixmap(), &b.to_pixmap(), &mask).unwrap();
+    let rgb: Vec<u8> = fin
+        .pixels()
+        .iter()
+        .flat_map(|p| [p.red(), p.green(), p.blue()])
+        .collect();
+    match &stages[7].data {
+        sylva::stages::StageData::U8 { data, .. } => assert_eq!(data, &rgb),
+        _ => panic!("final is u8"),
+    }
+}

@@ -253,3 +253,16 @@ fn no_preset_grows_into_the_ground() {
         assert!(lo.y >= -1e-3, "{name}: lowest point at y = {}", lo.y);
     }
 }
+
+/// spec/species.md holds every preset file verbatim.
+#[test]
+fn spec_lists_every_preset_verbatim() {
+    let spec =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/spec/species.md")).unwrap();
+    for (name, text) in PRESETS {
+        assert!(
+            spec.contains(text),
+            "spec/species.md does not hold src/presets/{name}.wp as it is"
+        );
+    }
+}

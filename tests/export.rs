@@ -1,0 +1,133 @@
+//! `sylva export`: the OBJ read back matches the in-memory mesh (faces in ID
+//! order), the MTL names every surface, textures and scene.json are written.
+
+use std::process::Command;
+use sylva::output::write_export;
+use sylva::scenes;
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("sylva-export-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn parse_v(line: &str) -> [f32; 3] {
+    let p: Vec<f32> = line
+        .split_whitespace()
+        .skip(1)
+        .map(|t| t.parse().unwrap())
+        .collect();
+    [p[0], p[1], p[2]]
+}
+
+fn parse_f(line: &str) -> [u32; 3] {
+    let p: Vec<u32> = line
+        .split_whitespace()
+        .skip(1)
+        .map(|t| t.split('/').next().unwrap().parse().unwrap())
+        .collect();
+    [p[0], p[1], p[2]]
+}
+
+#[test]
+fn obj_round_trips_against_the_mesh() {
+    let mut s = scenes::default_settings("broadleaf").unwrap();
+    s.apply("leaf-density", "0.1").unwrap();
+    let scene = scenes::build("broadleaf", &s).unwrap();
+    let dir = temp_dir("obj");
+    let out = write_export(&dir, &scene, &s).unwrap();
+    let obj = std::fs::read_to_string(out.join("scene.obj")).unwrap();
+    let v: Vec<&str> = obj.lines().filter(|l| l.starts_with("v ")).collect();
+    let f: Vec<&str> = obj.lines().filter(|l| l.starts_with("f ")).collect();
+    let m = &scene.mesh;
+    assert_eq!(v.len(), m.positions.len());
+    assert_eq!(f.len(), m.triangles.len());
+    // Shortest round-trip formatting: the numbers read back exactly.
+    assert_eq!(parse_v(v[0]), m.positions[0].to_array());
+    assert_eq!(
+        parse_v(v[v.len() - 1]),
+        m.positions[m.positions.len() - 1].to_array()
+    );
+    // Face k (from 1) is triangle k - 1: IDcolor k.
+    assert_eq!(parse_f(f[0]), m.triangles[0].v.map(|i| i + 1));
+    let last = m.triangles.len() - 1;
+    assert_eq!(parse_f(f[last]), m.triangles[last].v.map(|i| i + 1));
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("vt ")).count(),
+        m.uvs.len()
+    );
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("vn ")).count(),
+        m.normals.len()
+    );
+    // Materials and textures.
+    let mtl = std::fs::read_to_string(out.join("scene.mtl")).unwrap();
+    for surf in &scene.surfaces {
+        assert!(
+            mtl.contains(&format!("newmtl {}\n", surf.name)),
+            "{}",
+            surf.name
+        );
+        assert!(
+            obj.contains(&format!("usemtl {}\n", surf.name)),
+            "{}",
+            surf.name
+        );
+    }
+    for (i, t) in scene.textures.iter().enumerate() {
+        let img = image::open(out.join(format!("texture-{i}.png")))
+            .unwrap()
+            .to_rgba8();
+        assert_eq!((img.width(), img.height()), (t.width, t.height));
+        // PNG's top row is t = 1: texel row height-1.
+        let top_left = img.get_pixel(0, 0).0;
+        assert_eq!(top_left, t.texels[((t.height - 1) * t.width) as usize]);
+    }
+    let json = std::fs::read_to_string(out.join("scene.json")).unwrap();
+    for key in [
+        "\"camera\"",
+        "\"eye\"",
+        "\"fovy_deg\"",
+        "\"aspect\"",
+        "\"near\"",
+        "\"far\"",
+        "\"sun\"",
+        "\"to_light\"",
+        "\"sz_buffer\"",
+        "\"clip_from_world\"",
+        "\"surfaces\"",
+        "\"constants\"",
+        "\"alpha_test_ref\"",
+        "\"settings\"",
+    ] {
+        assert!(json.contains(key), "scene.json lacks {key}");
+    }
+    assert_eq!(json.matches('{').count(), json.matches('}').count());
+    assert_eq!(json.matches('[').count(), json.matches(']').count());
+}
+
+#[test]
+fn export_command_writes_the_folder() {
+    let dir = temp_dir("cli");
+    let o = Command::new(env!("CARGO_BIN_EXE_sylva"))
+        .args([
+            "export",
+            "willow-sunshine",
+            "--out",
+            dir.to_str().unwrap(),
+            "--set",
+            "leaf-density=0.1",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["scene.obj", "scene.mtl", "scene.json", "texture-0.png"] {
+        assert!(dir.join("willow-sunshine-export").join(f).is_file(), "{f}");
+    }
+    let bad = Command::new(env!("CARGO_BIN_EXE_sylva"))
+        .args(["export", "nowhere"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
