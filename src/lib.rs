@@ -37,6 +37,7 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod bsp;
 pub mod error;
 pub mod gl;
 pub mod lighting;
@@ -47,6 +48,7 @@ pub mod rng;
 pub mod scene;
 pub mod scenes;
 pub mod section1;
+pub mod section2;
 pub mod settings;
 pub mod stages;
 pub mod weber_penn;

@@ -105,6 +105,21 @@ impl<'a> GlLighting<'a> {
 
     /// The colour of a vertex with unit normal `n` (see [`gl_vertex_color`]).
     pub fn color(&self, n: Vec3, mat: &Material, terms: Terms) -> Vec4 {
+        match terms {
+            Terms::Full => self.color_lit(n, mat, 1.0),
+            Terms::AmbientOnly => self.color_lit(n, mat, 0.0),
+        }
+    }
+
+    /// The colour with the sun's diffuse and specular terms scaled by `lit`
+    /// in `[0, 1]` (the light reaching the point, §2's E7); `lit = 1` is
+    /// [`Terms::Full`] to the bit, `lit = 0` is [`Terms::AmbientOnly`].
+    pub fn color_lit(&self, n: Vec3, mat: &Material, lit: f32) -> Vec4 {
+        let terms = if lit == 0.0 {
+            Terms::AmbientOnly
+        } else {
+            Terms::Full
+        };
         let light = self.light;
         let rgb = |v: Vec4| Vec3::new(v.x, v.y, v.z);
         let mut c = rgb(mat.emission) + rgb(mat.ambient) * rgb(light.scene_ambient);
@@ -112,7 +127,7 @@ impl<'a> GlLighting<'a> {
         if terms == Terms::Full {
             let l = light.to_light;
             let n_dot_l = n.dot(l);
-            c += rgb(mat.diffuse) * rgb(light.diffuse) * dot_clamped(n, l);
+            c += rgb(mat.diffuse) * rgb(light.diffuse) * (dot_clamped(n, l) * lit);
             let s_cm_cl = rgb(mat.specular) * rgb(light.specular);
             let base = dot_clamped(n, self.h);
             // The specular term is skipped only where it is exactly zero:
@@ -120,7 +135,7 @@ impl<'a> GlLighting<'a> {
             // there would add 0 and change no bit.
             if n_dot_l != 0.0 && s_cm_cl != Vec3::ZERO && (base != 0.0 || mat.shininess == 0.0) {
                 let spec = crate::math::pow(base, mat.shininess);
-                c += s_cm_cl * spec;
+                c += s_cm_cl * (spec * lit);
             }
         }
         clamp01(Vec4::new(c.x, c.y, c.z, mat.diffuse.w))

@@ -158,6 +158,8 @@ pub struct RunInfo<'a> {
     pub settings: &'a [(&'static str, String)],
     /// Seconds per stage, in stage order.
     pub seconds: &'a [f64],
+    /// Texel boxes (§2 scenes; 0 for §1).
+    pub texel_boxes: usize,
 }
 
 fn vec3_json(v: glam::Vec3) -> String {
@@ -218,6 +220,7 @@ pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
     let _ = writeln!(s, "  \"width\": {w},\n  \"height\": {h},");
     settings_json(&mut s, info.settings);
     let _ = writeln!(s, "  \"triangles\": {},", scene.mesh.triangles.len());
+    let _ = writeln!(s, "  \"texel_boxes\": {},", info.texel_boxes);
     let leaf_triangles: usize = scene.trees.iter().map(|t| 2 * t.leaves).sum();
     let _ = writeln!(s, "  \"leaf_triangles\": {leaf_triangles},");
     let aspect = if h > 0 { w as f32 / h as f32 } else { 1.0 };

@@ -9,6 +9,7 @@ use crate::lighting::{Light, Material};
 use crate::math;
 use crate::rng::Pcg32;
 use crate::scene::{sun_direction, Camera, Mesh, Scene, Surface, Texture, TreeInfo};
+use crate::section2::{needle_bundle, TexelBox, TexelGrid, TexelScene};
 use crate::settings::Settings;
 use crate::weber_penn::{self, LeafShape, Species, PRESETS};
 use alloc::format;
@@ -18,12 +19,34 @@ use core::f32::consts::PI;
 use glam::{Vec2, Vec3, Vec4};
 
 /// Names of the built-in scenes, in the order `sylva scenes` prints them.
-pub const SCENES: [&str; 4] = [
+pub const SCENES: [&str; 6] = [
     "broadleaf",
     "poplars-sunset",
     "willow-sunshine",
     "broadleaf-1m",
+    "pine",
+    "needle-bundle",
 ];
+
+/// The technique a built-in scene is drawn with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Technique {
+    /// §1: polygons, z-buffer shadows through ID colours.
+    Polygons,
+    /// §2: texels and polygons, ray traced with volume rendering.
+    Texels,
+}
+
+/// The technique of a built-in scene.
+pub fn technique(name: &str) -> Result<Technique, Error> {
+    match name {
+        "broadleaf" | "poplars-sunset" | "willow-sunshine" | "broadleaf-1m" => {
+            Ok(Technique::Polygons)
+        }
+        "pine" | "needle-bundle" => Ok(Technique::Texels),
+        _ => Err(Error::UnknownScene(name.to_string())),
+    }
+}
 
 /// First PCG32 stream of the trees: tree `i` uses stream `TREE_STREAM + i`.
 pub const TREE_STREAM: u64 = 1 << 32;
@@ -49,6 +72,16 @@ pub fn default_settings(name: &str) -> Result<Settings, Error> {
             s.height = 768;
             s.trees = 10;
         }
+        "pine" => {
+            s.sun_azimuth_deg = -60.0;
+            s.sun_elevation_deg = 40.0;
+        }
+        "needle-bundle" => {
+            s.width = 320;
+            s.height = 240;
+            s.sun_azimuth_deg = -30.0;
+            s.sun_elevation_deg = 45.0;
+        }
         _ => return Err(Error::UnknownScene(name.to_string())),
     }
     Ok(s)
@@ -61,8 +94,148 @@ pub fn build(name: &str, settings: &Settings) -> Result<Scene, Error> {
         "poplars-sunset" => poplars_sunset(settings),
         "willow-sunshine" => willow_sunshine(settings),
         "broadleaf-1m" => broadleaf_1m(settings),
+        "pine" | "needle-bundle" => Err(Error::Degenerate(format!(
+            "scene '{name}' is drawn by §2 texels; build it with scenes::build_texels"
+        ))),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
+}
+
+/// Build a built-in §2 scene (polygons and texel boxes) by name.
+pub fn build_texels(name: &str, settings: &Settings) -> Result<TexelScene, Error> {
+    match name {
+        "pine" => pine(settings),
+        "needle-bundle" => needle_bundle_scene(settings),
+        _ if SCENES.contains(&name) => Err(Error::Degenerate(format!(
+            "scene '{name}' is drawn by §1 polygons"
+        ))),
+        _ => Err(Error::UnknownScene(name.to_string())),
+    }
+}
+
+/// Needle-bundle grids a §2 scene shares among its boxes.
+pub const BUNDLE_VARIANTS: u64 = 4;
+
+fn bundle_grids(s: &Settings, color: [f32; 3]) -> Vec<TexelGrid> {
+    (0..BUNDLE_VARIANTS)
+        .map(|k| {
+            needle_bundle(
+                s.texel_resolution,
+                s.needles,
+                color,
+                &mut Pcg32::new(s.seed, TEXTURE_STREAM + 100 + k),
+            )
+        })
+        .collect()
+}
+
+/// A texel box around a twig from `start` to `end`: w along the twig (a
+/// little beyond both ends), u and v across it, `half_base` wide at the base
+/// tapering to 70 % at the tip (so the box is a true trilinear, not a
+/// parallelepiped), turned about its axis by `spin`.
+pub fn twig_box(start: Vec3, end: Vec3, half_base: f32, spin: f32, grid: usize) -> TexelBox {
+    let axis = (end - start).normalize_or_zero();
+    let len = (end - start).length();
+    let side = weber_penn::rotate(weber_penn::perpendicular(axis), axis, spin);
+    let up = axis.cross(side);
+    let base = start - axis * (0.05 * len);
+    let span = len * 1.15;
+    let mut corners = [Vec3::ZERO; 8];
+    for (i, c) in corners.iter_mut().enumerate() {
+        let (u, v, w) = ((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32);
+        let h = half_base * (1.0 - 0.3 * w);
+        *c = base + axis * (w * span) + side * ((2.0 * u - 1.0) * h) + up * ((2.0 * v - 1.0) * h);
+    }
+    TexelBox { corners, grid }
+}
+
+/// `pine` (Fig. 11): a small pine whose trunk and branches are polygons and
+/// whose twigs are needle-bundle texels, on a textured ground under the sky.
+pub fn pine(s: &Settings) -> Result<TexelScene, Error> {
+    let mut b = Builder::new(s.seed, 20.0);
+    let sp = Species::preset("small-pine")?;
+    let (bark, _) = b.surfaces_for(&sp);
+    let mut rng = Pcg32::new(s.seed, TREE_STREAM);
+    let yaw = rng.range(0.0, 2.0 * PI);
+    // Needles are texels here: the skeleton is grown without leaf quads.
+    let detail = weber_penn::Detail {
+        leaf_density: 0.0,
+        ..s.detail
+    };
+    let tree = weber_penn::grow(&sp, detail, &mut rng, Vec3::ZERO, yaw)?;
+    let first = b.mesh.triangles.len();
+    weber_penn::mesh_stems(&tree, &detail, &mut b.mesh, bark, 2);
+    let grids = bundle_grids(s, sp.leaf_color);
+    let boxes: Vec<TexelBox> = tree
+        .stems
+        .iter()
+        .filter(|st| st.level == 2)
+        .enumerate()
+        .map(|(i, st)| {
+            let (a, e) = (st.points[0], st.points[st.points.len() - 1]);
+            twig_box(
+                a,
+                e,
+                0.15,
+                i as f32 * 2.399_963,
+                i % BUNDLE_VARIANTS as usize,
+            )
+        })
+        .collect();
+    b.trees.push(TreeInfo {
+        species: sp.name.clone(),
+        position: Vec3::ZERO,
+        stems: tree.stems.len(),
+        leaves: 0,
+        first_triangle: first,
+        triangles: b.mesh.triangles.len() - first,
+    });
+    let camera = Camera {
+        eye: Vec3::new(2.0, 3.2, 10.5),
+        target: Vec3::new(0.0, 2.9, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 40.0,
+        near: 0.1,
+        far: 100.0,
+    };
+    let polygons = b.finish("pine", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
+    Ok(TexelScene {
+        polygons,
+        grids,
+        boxes,
+    })
+}
+
+/// `needle-bundle`: one texel box, 0.8 m long, 1 m above the ground, seen up close.
+pub fn needle_bundle_scene(s: &Settings) -> Result<TexelScene, Error> {
+    let b = Builder::new(s.seed, 5.0);
+    let grids = bundle_grids(s, [0.20, 0.36, 0.16]);
+    let boxes = alloc::vec![twig_box(
+        Vec3::new(-0.4, 1.0, 0.0),
+        Vec3::new(0.4, 1.0, 0.0),
+        0.15,
+        0.3,
+        0
+    )];
+    let camera = Camera {
+        eye: Vec3::new(0.2, 1.4, 1.6),
+        target: Vec3::new(0.0, 1.0, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 40.0,
+        near: 0.05,
+        far: 50.0,
+    };
+    let polygons = b.finish(
+        "needle-bundle",
+        camera,
+        daylight(s),
+        Vec3::new(0.62, 0.75, 0.9),
+    );
+    Ok(TexelScene {
+        polygons,
+        grids,
+        boxes,
+    })
 }
 
 fn to_u8(c: f32) -> u8 {

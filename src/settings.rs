@@ -36,10 +36,22 @@ pub struct Settings {
     pub trees: u32,
     /// Level of detail of every tree (`leaf-density`, `stem-levels`, `stem-sides`, `stem-segments`).
     pub detail: Detail,
+    /// §2: γ, optical depth per unit density per metre (`gamma`, [0, 10000]).
+    pub gamma: f32,
+    /// §2: eye-ray step as a fraction of a box's smallest world voxel edge (`step`, (0, 16]).
+    pub step: f32,
+    /// §2: shadow-ray step, the same fraction (`shadow-step`, (0, 16]).
+    pub shadow_step: f32,
+    /// §2: voxels per texel edge (`texel-resolution`, 1..=128).
+    pub texel_resolution: u32,
+    /// §2: needles per bundle (`needles`, 0..=1000).
+    pub needles: u32,
+    /// §2: accelerate rays with the BSP (`bsp`, `on` or `off`).
+    pub bsp: bool,
 }
 
 /// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 11] = [
+pub const KEYS: [&str; 17] = [
     "width",
     "height",
     "seed",
@@ -51,6 +63,12 @@ pub const KEYS: [&str; 11] = [
     "stem-levels",
     "stem-sides",
     "stem-segments",
+    "gamma",
+    "step",
+    "shadow-step",
+    "texel-resolution",
+    "needles",
+    "bsp",
 ];
 
 impl Default for Settings {
@@ -64,6 +82,12 @@ impl Default for Settings {
             sun_elevation_deg: 50.0,
             trees: 1,
             detail: Detail::default(),
+            gamma: 40.0,
+            step: 0.5,
+            shadow_step: 1.0,
+            texel_resolution: 16,
+            needles: 40,
+            bsp: true,
         }
     }
 }
@@ -160,6 +184,33 @@ impl Settings {
             "stem-levels" => self.detail.stem_levels = parse_int(key, value, 1, MAX_LEVELS as u32)?,
             "stem-sides" => self.detail.sides = parse_levels(key, value, 3, 64)?,
             "stem-segments" => self.detail.segments = parse_levels(key, value, 0, 64)?,
+            "gamma" => {
+                let v = parse_finite(key, value)?;
+                if !(0.0..=10_000.0).contains(&v) {
+                    return Err(bad(key, value, "must be in 0..=10000"));
+                }
+                self.gamma = v;
+            }
+            "step" | "shadow-step" => {
+                let v = parse_finite(key, value)?;
+                if !(v > 0.0 && v <= 16.0) {
+                    return Err(bad(key, value, "must be in (0, 16] voxel edges"));
+                }
+                if key == "step" {
+                    self.step = v;
+                } else {
+                    self.shadow_step = v;
+                }
+            }
+            "texel-resolution" => self.texel_resolution = parse_int(key, value, 1, 128)?,
+            "needles" => self.needles = parse_int(key, value, 0, 1000)?,
+            "bsp" => {
+                self.bsp = match value {
+                    "on" => true,
+                    "off" => false,
+                    _ => return Err(bad(key, value, "must be 'on' or 'off'")),
+                }
+            }
             _ => return Err(Error::UnknownSetting(key.to_string())),
         }
         Ok(())
@@ -179,6 +230,12 @@ impl Settings {
             ("stem-levels", self.detail.stem_levels.to_string()),
             ("stem-sides", join(&self.detail.sides)),
             ("stem-segments", join(&self.detail.segments)),
+            ("gamma", format!("{}", self.gamma)),
+            ("step", format!("{}", self.step)),
+            ("shadow-step", format!("{}", self.shadow_step)),
+            ("texel-resolution", self.texel_resolution.to_string()),
+            ("needles", self.needles.to_string()),
+            ("bsp", String::from(if self.bsp { "on" } else { "off" })),
         ]
     }
 }

@@ -262,3 +262,129 @@ pub fn bounds(scene: &Scene) -> (glam::Vec3, glam::Vec3) {
     );
     (lo, hi)
 }
+
+/// Every stage of a §2 render, in order.
+pub const SECTION2_STAGES: [&str; 8] = [
+    "optical-depth",
+    "transparency",
+    "light",
+    "diffuse",
+    "specular",
+    "ambient",
+    "polygons",
+    "final",
+];
+
+fn scalar_stage(
+    name: &'static str,
+    w: u32,
+    h: u32,
+    data: Vec<f32>,
+    view: impl Fn(f32) -> f32,
+) -> Stage {
+    let v = data
+        .iter()
+        .flat_map(|x| {
+            let g = to_u8(view(*x));
+            [g, g, g]
+        })
+        .collect();
+    Stage {
+        name,
+        width: w,
+        height: h,
+        data: StageData::F32 { channels: 1, data },
+        view: v,
+    }
+}
+
+fn rgb_stage(name: &'static str, w: u32, h: u32, data: Vec<f32>) -> Stage {
+    let view = data.iter().map(|c| to_u8(*c)).collect();
+    Stage {
+        name,
+        width: w,
+        height: h,
+        data: StageData::F32 { channels: 3, data },
+        view,
+    }
+}
+
+/// Render a §2 scene and return its stages in [`SECTION2_STAGES`] order.
+/// `light` is the ρ-weighted mean of `I/I0` over the eye ray's samples (0 where
+/// the ray meets no needle); views of optical depth and transparency show
+/// opacity `1 − T` and `T` as grey.
+pub fn render_section2(
+    scene: &crate::section2::TexelScene,
+    settings: &Settings,
+    progress: &mut dyn FnMut(&'static str),
+) -> Result<Vec<Stage>, Error> {
+    let ms = crate::section2::MarchSettings {
+        gamma: settings.gamma,
+        step: settings.step,
+        shadow_step: settings.shadow_step,
+        bsp: settings.bsp,
+    };
+    let (w, h) = (settings.width, settings.height);
+    // The trace makes every stage at once; its time is reported on the first.
+    let px = crate::section2::render(scene, w, h, ms, &mut |_| {})?;
+    let v3 = |f: &dyn Fn(&crate::section2::PixelResult) -> glam::Vec3| -> Vec<f32> {
+        px.iter()
+            .flat_map(|p| {
+                let c = f(p);
+                [c.x, c.y, c.z]
+            })
+            .collect()
+    };
+    let mut out = Vec::with_capacity(8);
+    out.push(scalar_stage(
+        "optical-depth",
+        w,
+        h,
+        px.iter().map(|p| p.sums.optical_depth).collect(),
+        |x| 1.0 - crate::math::exp(-x),
+    ));
+    progress("optical-depth");
+    out.push(scalar_stage(
+        "transparency",
+        w,
+        h,
+        px.iter().map(|p| p.transparency).collect(),
+        |x| x,
+    ));
+    progress("transparency");
+    out.push(scalar_stage(
+        "light",
+        w,
+        h,
+        px.iter()
+            .map(|p| {
+                if p.sums.rho_sum > 0.0 {
+                    p.sums.light_weighted / p.sums.rho_sum
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+        |x| x,
+    ));
+    progress("light");
+    for (name, f) in [
+        (
+            "diffuse",
+            &(|p: &crate::section2::PixelResult| p.sums.diffuse)
+                as &dyn Fn(&crate::section2::PixelResult) -> glam::Vec3,
+        ),
+        ("specular", &|p: &crate::section2::PixelResult| {
+            p.sums.specular
+        }),
+        ("ambient", &|p: &crate::section2::PixelResult| {
+            p.sums.ambient
+        }),
+        ("polygons", &|p: &crate::section2::PixelResult| p.polygon),
+        ("final", &|p: &crate::section2::PixelResult| p.color()),
+    ] {
+        out.push(rgb_stage(name, w, h, v3(f)));
+        progress(name);
+    }
+    Ok(out)
+}

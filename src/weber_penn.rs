@@ -937,7 +937,13 @@ pub fn leaf_corners(l: &Leaf) -> [Vec3; 4] {
 /// transported frame, uv `u` around and `v` along in units of the base
 /// circumference), then leaves as quads of two triangles.
 pub fn mesh_tree(tree: &Tree, detail: &Detail, mesh: &mut Mesh, bark: u16, leaf: u16) {
-    for stem in &tree.stems {
+    mesh_stems(tree, detail, mesh, bark, MAX_LEVELS as u32);
+    mesh_leaves(tree, mesh, leaf);
+}
+
+/// Append the stems of level `< max_level` only (§2 draws twigs as texels).
+pub fn mesh_stems(tree: &Tree, detail: &Detail, mesh: &mut Mesh, bark: u16, max_level: u32) {
+    for stem in tree.stems.iter().filter(|s| s.level < max_level) {
         let sides = detail.sides[stem.level as usize].max(3);
         let first = mesh.positions.len() as u32;
         let circumference = 2.0 * PI * stem.radii[0].max(1e-6);
@@ -975,6 +981,10 @@ pub fn mesh_tree(tree: &Tree, detail: &Detail, mesh: &mut Mesh, bark: u16, leaf:
             }
         }
     }
+}
+
+/// Append the leaves as quads of two triangles.
+pub fn mesh_leaves(tree: &Tree, mesh: &mut Mesh, leaf: u16) {
     for l in &tree.leaves {
         let c = leaf_corners(l);
         let uv = [

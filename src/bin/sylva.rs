@@ -4,9 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 use sylva::output::{write_export, write_render, RunInfo};
+use sylva::scenes::Technique;
 use sylva::scenes::{self, SCENES};
 use sylva::settings::Settings;
-use sylva::stages::render_section1;
+use sylva::stages::{render_section1, render_section2, Stage};
 use sylva::Error;
 
 const USAGE: &str = "usage:
@@ -108,33 +109,60 @@ fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usa
     Ok(parsed)
 }
 
+/// Build and render one scene by its technique, calling `progress(stage)` as
+/// each stage is done; returns the polygon part of the scene, the stages and
+/// the seconds the scene took to build.
+fn render_scene(
+    name: &str,
+    settings: &Settings,
+    progress: &mut dyn FnMut(&'static str),
+) -> Result<(sylva::scene::Scene, Vec<Stage>, usize, f64), Usage> {
+    let t0 = Instant::now();
+    Ok(match scenes::technique(name)? {
+        Technique::Polygons => {
+            let scene = scenes::build(name, settings)?;
+            let build = t0.elapsed().as_secs_f64();
+            let stages = render_section1(&scene, settings, progress)?;
+            (scene, stages, 0, build)
+        }
+        Technique::Texels => {
+            let scene = scenes::build_texels(name, settings)?;
+            let build = t0.elapsed().as_secs_f64();
+            let stages = render_section2(&scene, settings, progress)?;
+            let boxes = scene.boxes.len();
+            (scene.polygons, stages, boxes, build)
+        }
+    })
+}
+
 fn render(args: &[String]) -> Result<(), Usage> {
     let a = parse(args, true, false)?;
     for name in &a.scenes {
         let settings = a.settings(name)?;
-        let t0 = Instant::now();
-        let scene = scenes::build(name, &settings)?;
-        eprintln!(
-            "sylva: {name}: {} triangles, {}x{} (scene built in {:.3} s)",
-            scene.mesh.triangles.len(),
-            settings.width,
-            settings.height,
-            t0.elapsed().as_secs_f64()
-        );
+        eprintln!("sylva: {name}: {}x{}", settings.width, settings.height);
         let mut last = Instant::now();
         let mut seconds = Vec::new();
-        let stages = render_section1(&scene, &settings, &mut |stage| {
+        let (scene, stages, boxes, build) = render_scene(name, &settings, &mut |stage| {
             let now = Instant::now();
             let s = (now - last).as_secs_f64();
             seconds.push(s);
             eprintln!("sylva: {name}: {stage} ({s:.3} s)");
             last = now;
         })?;
+        // The first stage's time includes building the scene; take it out.
+        if let Some(first) = seconds.first_mut() {
+            *first = (*first - build).max(0.0);
+        }
+        eprintln!(
+            "sylva: {name}: {} triangles, {boxes} texel boxes (scene built in {build:.3} s)",
+            scene.mesh.triangles.len()
+        );
         let entries = settings.entries();
         let info = RunInfo {
             scene: &scene,
             settings: &entries,
             seconds: &seconds,
+            texel_boxes: boxes,
         };
         let dir = write_render(&a.out, &info, &stages)?;
         eprintln!("sylva: {name}: wrote {}", dir.display());
@@ -146,6 +174,11 @@ fn export(args: &[String]) -> Result<(), Usage> {
     let a = parse(args, false, false)?;
     for name in &a.scenes {
         let settings = a.settings(name)?;
+        if scenes::technique(name)? == Technique::Texels {
+            return Err(Usage(format!(
+                "export of §2 scenes (texels) is not built yet: '{name}'"
+            )));
+        }
         let scene = scenes::build(name, &settings)?;
         let dir = write_export(&a.out, &scene, &settings)?;
         eprintln!(
@@ -171,14 +204,14 @@ fn bench(args: &[String]) -> Result<(), Usage> {
     }
     for name in &a.scenes {
         let settings = a.settings(name)?;
-        let t0 = Instant::now();
-        let scene = scenes::build(name, &settings)?;
-        let build = t0.elapsed().as_secs_f64();
         let mut totals: Vec<(&'static str, Vec<f64>)> = Vec::new();
+        let mut triangles = 0;
+        let mut boxes = 0;
+        let mut build = 0.0;
         for _ in 0..a.runs {
             let mut last = Instant::now();
             let mut k = 0;
-            render_section1(&scene, &settings, &mut |stage| {
+            let (scene, _, b, built) = render_scene(name, &settings, &mut |stage| {
                 let now = Instant::now();
                 if totals.len() <= k {
                     totals.push((stage, Vec::new()));
@@ -187,10 +220,17 @@ fn bench(args: &[String]) -> Result<(), Usage> {
                 k += 1;
                 last = now;
             })?;
+            if let Some(first) = totals.first_mut() {
+                if let Some(t) = first.1.last_mut() {
+                    *t = (*t - built).max(0.0);
+                }
+            }
+            triangles = scene.mesh.triangles.len();
+            boxes = b;
+            build = built;
         }
         println!(
-            "scene {name}: {} triangles, {}x{} = {} pixels, sz-size {} = {} texels, {} runs (median seconds)",
-            scene.mesh.triangles.len(),
+            "scene {name}: {triangles} triangles, {boxes} texel boxes, {}x{} = {} pixels, sz-size {} = {} texels, {} runs (median seconds)",
             settings.width,
             settings.height,
             settings.width as u64 * settings.height as u64,

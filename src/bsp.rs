@@ -1,0 +1,272 @@
+//! Paper R1 (§2): the scene is partitioned by a BSP to accelerate ray tracing.
+//!
+//! A kd-tree (axis-aligned BSP) over primitives given by their bounding
+//! boxes (triangles and texel boxes alike). Build (deterministic):
+//! a node holding more than [`LEAF_SIZE`] primitives, at depth below
+//! [`MAX_DEPTH`], is split across the longest axis of its bounds (ties: x, then
+//! y, then z) at the median of its primitives' box centres (sorted by value,
+//! then index); a primitive goes to every side its box (padded by
+//! [`BOX_PAD`] of the scene's size) touches. A split that does not shrink both
+//! sides makes a leaf. Traversal visits every leaf the ray segment passes,
+//! front to back; callers make their answers independent of the visiting
+//! order (nearest hit by smallest `(t, index)`, sets sorted by index), so an
+//! image is bit-identical with and without the tree (tested).
+
+use alloc::vec;
+use alloc::vec::Vec;
+use glam::Vec3;
+
+/// Most primitives in a leaf.
+pub const LEAF_SIZE: usize = 4;
+/// Deepest node.
+pub const MAX_DEPTH: u32 = 24;
+/// Padding of primitive boxes when they are sorted into nodes, as a fraction
+/// of the root's largest extent, so that rounding at a split plane never
+/// loses a primitive from a side it touches.
+pub const BOX_PAD: f32 = 1e-5;
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Minimum corner.
+    pub lo: Vec3,
+    /// Maximum corner.
+    pub hi: Vec3,
+}
+
+impl Aabb {
+    /// The empty box (grows from nothing).
+    pub const EMPTY: Aabb = Aabb {
+        lo: Vec3::splat(f32::INFINITY),
+        hi: Vec3::splat(f32::NEG_INFINITY),
+    };
+
+    /// The box of some points.
+    pub fn of(points: &[Vec3]) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for p in points {
+            b.lo = b.lo.min(*p);
+            b.hi = b.hi.max(*p);
+        }
+        b
+    }
+
+    /// The union of two boxes.
+    pub fn union(self, o: Aabb) -> Aabb {
+        Aabb {
+            lo: self.lo.min(o.lo),
+            hi: self.hi.max(o.hi),
+        }
+    }
+
+    /// Slab test: the parameter interval `[t0, t1]` of `o + t·d` inside the
+    /// box, intersected with `[tmin, tmax]`, or `None`. `inv_d` is `1/d`
+    /// per component (±∞ for a zero component).
+    pub fn clip_ray(&self, o: Vec3, inv_d: Vec3, tmin: f32, tmax: f32) -> Option<(f32, f32)> {
+        let mut t0 = tmin;
+        let mut t1 = tmax;
+        for k in 0..3 {
+            let (lo, hi, ok, ik) = (self.lo[k], self.hi[k], o[k], inv_d[k]);
+            if ik.is_infinite() {
+                // Ray parallel to the slab: inside or never.
+                if ok < lo || ok > hi {
+                    return None;
+                }
+                continue;
+            }
+            let (mut a, mut b) = ((lo - ok) * ik, (hi - ok) * ik);
+            if a > b {
+                core::mem::swap(&mut a, &mut b);
+            }
+            t0 = t0.max(a);
+            t1 = t1.min(b);
+            if t0 > t1 {
+                return None;
+            }
+        }
+        Some((t0, t1))
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Node {
+    Leaf {
+        start: u32,
+        count: u32,
+    },
+    Inner {
+        axis: u8,
+        split: f32,
+        left: u32,
+        right: u32,
+    },
+}
+
+/// A kd-tree over primitive boxes.
+#[derive(Clone, Debug)]
+pub struct Bsp {
+    nodes: Vec<Node>,
+    items: Vec<u32>,
+    root: Aabb,
+}
+
+/// What a leaf visitor tells the traversal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Visit {
+    /// Go on to the next leaf.
+    Continue,
+    /// Stop the traversal.
+    Stop,
+}
+
+impl Bsp {
+    /// Build over `boxes` (primitive `i` has box `boxes[i]`).
+    pub fn build(boxes: &[Aabb]) -> Bsp {
+        let root = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+        let size = (root.hi - root.lo).max_element();
+        let pad = if size.is_finite() {
+            size * BOX_PAD
+        } else {
+            0.0
+        };
+        let padded: Vec<Aabb> = boxes
+            .iter()
+            .map(|b| Aabb {
+                lo: b.lo - Vec3::splat(pad),
+                hi: b.hi + Vec3::splat(pad),
+            })
+            .collect();
+        let mut bsp = Bsp {
+            nodes: Vec::new(),
+            items: Vec::new(),
+            root,
+        };
+        let all: Vec<u32> = (0..boxes.len() as u32).collect();
+        bsp.nodes.push(Node::Leaf { start: 0, count: 0 });
+        bsp.split(0, all, root, &padded, 0);
+        bsp
+    }
+
+    fn split(&mut self, node: usize, prims: Vec<u32>, bounds: Aabb, boxes: &[Aabb], depth: u32) {
+        let n = prims.len();
+        let ext = bounds.hi - bounds.lo;
+        let make_leaf = |bsp: &mut Bsp, prims: Vec<u32>| {
+            let start = bsp.items.len() as u32;
+            bsp.items.extend_from_slice(&prims);
+            bsp.nodes[node] = Node::Leaf {
+                start,
+                count: prims.len() as u32,
+            };
+        };
+        if n <= LEAF_SIZE || depth >= MAX_DEPTH || !ext.is_finite() {
+            return make_leaf(self, prims);
+        }
+        let axis = if ext.x >= ext.y && ext.x >= ext.z {
+            0
+        } else if ext.y >= ext.z {
+            1
+        } else {
+            2
+        };
+        let mut centres: Vec<(f32, u32)> = prims
+            .iter()
+            .map(|&i| {
+                (
+                    0.5 * (boxes[i as usize].lo[axis] + boxes[i as usize].hi[axis]),
+                    i,
+                )
+            })
+            .collect();
+        centres.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let split = centres[n / 2].0;
+        let left: Vec<u32> = prims
+            .iter()
+            .copied()
+            .filter(|&i| boxes[i as usize].lo[axis] <= split)
+            .collect();
+        let right: Vec<u32> = prims
+            .iter()
+            .copied()
+            .filter(|&i| boxes[i as usize].hi[axis] >= split)
+            .collect();
+        if left.len() == n || right.len() == n {
+            return make_leaf(self, prims);
+        }
+        let (mut lb, mut rb) = (bounds, bounds);
+        lb.hi[axis] = split;
+        rb.lo[axis] = split;
+        let l = self.nodes.len();
+        self.nodes.push(Node::Leaf { start: 0, count: 0 });
+        let r = self.nodes.len();
+        self.nodes.push(Node::Leaf { start: 0, count: 0 });
+        self.nodes[node] = Node::Inner {
+            axis: axis as u8,
+            split,
+            left: l as u32,
+            right: r as u32,
+        };
+        self.split(l, left, lb, boxes, depth + 1);
+        self.split(r, right, rb, boxes, depth + 1);
+    }
+
+    /// Number of nodes (for the manifest and tests).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Visit, front to back, every leaf the segment `o + t·d`, `t ∈ [tmin, tmax]`,
+    /// passes through: `visit(primitives, t_enter, t_exit)`. A primitive lying in
+    /// several leaves is reported once per leaf.
+    pub fn traverse(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        tmin: f32,
+        tmax: f32,
+        visit: &mut impl FnMut(&[u32], f32, f32) -> Visit,
+    ) {
+        let inv_d = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
+        let Some((t0, t1)) = self.root.clip_ray(o, inv_d, tmin, tmax) else {
+            return;
+        };
+        let mut stack: Vec<(u32, f32, f32)> = vec![(0, t0, t1)];
+        while let Some((node, t0, t1)) = stack.pop() {
+            if t0 > t1 {
+                continue;
+            }
+            match self.nodes[node as usize] {
+                Node::Leaf { start, count } => {
+                    let prims = &self.items[start as usize..(start + count) as usize];
+                    if visit(prims, t0, t1) == Visit::Stop {
+                        return;
+                    }
+                }
+                Node::Inner {
+                    axis,
+                    split,
+                    left,
+                    right,
+                } => {
+                    let a = axis as usize;
+                    let (oa, da) = (o[a], d[a]);
+                    let below = oa < split || (oa == split && da <= 0.0);
+                    let (near, far) = if below { (left, right) } else { (right, left) };
+                    if da == 0.0 {
+                        stack.push((near, t0, t1));
+                        continue;
+                    }
+                    let ts = (split - oa) * inv_d[a];
+                    if ts > t1 || ts < 0.0 {
+                        stack.push((near, t0, t1));
+                    } else if ts < t0 {
+                        stack.push((far, t0, t1));
+                    } else {
+                        // Far first on the stack, so near is visited first.
+                        stack.push((far, ts, t1));
+                        stack.push((near, t0, ts));
+                    }
+                }
+            }
+        }
+    }
+}
