@@ -79,6 +79,7 @@ pub fn default_settings(name: &str) -> Result<Settings, Error> {
         "needle-bundle" => {
             s.width = 320;
             s.height = 240;
+            s.texel_resolution = 32;
             s.sun_azimuth_deg = -30.0;
             s.sun_elevation_deg = 45.0;
         }
@@ -149,47 +150,57 @@ pub fn twig_box(start: Vec3, end: Vec3, half_base: f32, spin: f32, grid: usize) 
     TexelBox { corners, grid }
 }
 
-/// `pine` (Fig. 11): a small pine whose trunk and branches are polygons and
-/// whose twigs are needle-bundle texels, on a textured ground under the sky.
+/// Where pine `i` of the `pine` scene stands: the first at the origin, the
+/// others behind it, alternating left and right, so adding one moves no other.
+pub fn pine_spot(i: u32) -> Vec3 {
+    if i == 0 {
+        return Vec3::ZERO;
+    }
+    let row = i.div_ceil(2) as f32;
+    let side = if i % 2 == 1 { -1.0 } else { 1.0 };
+    Vec3::new(side * 2.5 * row, 0.0, -3.5 * row)
+}
+
+/// `pine` (Fig. 11): small pines (one by default, `trees` of them) whose
+/// trunks and branches are polygons and whose twigs are needle-bundle
+/// texels, on a textured ground under the sky.
 pub fn pine(s: &Settings) -> Result<TexelScene, Error> {
     let mut b = Builder::new(s.seed, 20.0);
     let sp = Species::preset("small-pine")?;
     let (bark, _) = b.surfaces_for(&sp);
-    let mut rng = Pcg32::new(s.seed, TREE_STREAM);
-    let yaw = rng.range(0.0, 2.0 * PI);
-    // Needles are texels here: the skeleton is grown without leaf quads.
-    let detail = weber_penn::Detail {
-        leaf_density: 0.0,
-        ..s.detail
-    };
-    let tree = weber_penn::grow(&sp, detail, &mut rng, Vec3::ZERO, yaw)?;
-    let first = b.mesh.triangles.len();
-    weber_penn::mesh_stems(&tree, &detail, &mut b.mesh, bark, 2);
     let grids = bundle_grids(s, sp.leaf_color);
-    let boxes: Vec<TexelBox> = tree
-        .stems
-        .iter()
-        .filter(|st| st.level == 2)
-        .enumerate()
-        .map(|(i, st)| {
+    let mut boxes: Vec<TexelBox> = Vec::new();
+    for i in 0..s.trees {
+        let mut rng = Pcg32::new(s.seed, TREE_STREAM + i as u64);
+        let yaw = rng.range(0.0, 2.0 * PI);
+        // Needles are texels here: the skeleton is grown without leaf quads.
+        let detail = weber_penn::Detail {
+            leaf_density: 0.0,
+            ..s.detail
+        };
+        let at = pine_spot(i);
+        let tree = weber_penn::grow(&sp, detail, &mut rng, at, yaw)?;
+        let first = b.mesh.triangles.len();
+        weber_penn::mesh_stems(&tree, &detail, &mut b.mesh, bark, 2);
+        for (k, st) in tree.stems.iter().filter(|st| st.level == 2).enumerate() {
             let (a, e) = (st.points[0], st.points[st.points.len() - 1]);
-            twig_box(
+            boxes.push(twig_box(
                 a,
                 e,
                 0.15,
-                i as f32 * 2.399_963,
-                i % BUNDLE_VARIANTS as usize,
-            )
-        })
-        .collect();
-    b.trees.push(TreeInfo {
-        species: sp.name.clone(),
-        position: Vec3::ZERO,
-        stems: tree.stems.len(),
-        leaves: 0,
-        first_triangle: first,
-        triangles: b.mesh.triangles.len() - first,
-    });
+                k as f32 * 2.399_963,
+                k % BUNDLE_VARIANTS as usize,
+            ));
+        }
+        b.trees.push(TreeInfo {
+            species: sp.name.clone(),
+            position: at,
+            stems: tree.stems.len(),
+            leaves: 0,
+            first_triangle: first,
+            triangles: b.mesh.triangles.len() - first,
+        });
+    }
     let camera = Camera {
         eye: Vec3::new(2.0, 3.2, 10.5),
         target: Vec3::new(0.0, 2.9, 0.0),
@@ -209,7 +220,7 @@ pub fn pine(s: &Settings) -> Result<TexelScene, Error> {
 /// `needle-bundle`: one texel box, 0.8 m long, 1 m above the ground, seen up close.
 pub fn needle_bundle_scene(s: &Settings) -> Result<TexelScene, Error> {
     let b = Builder::new(s.seed, 5.0);
-    let grids = bundle_grids(s, [0.20, 0.36, 0.16]);
+    let grids = bundle_grids(s, Species::preset("small-pine")?.leaf_color);
     let boxes = alloc::vec![twig_box(
         Vec3::new(-0.4, 1.0, 0.0),
         Vec3::new(0.4, 1.0, 0.0),

@@ -82,7 +82,7 @@ impl Default for Settings {
             sun_elevation_deg: 50.0,
             trees: 1,
             detail: Detail::default(),
-            gamma: 40.0,
+            gamma: 80.0,
             step: 0.5,
             shadow_step: 1.0,
             texel_resolution: 16,

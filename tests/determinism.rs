@@ -103,3 +103,20 @@ fn shared_workspace_equals_separate_steps() {
         _ => panic!("final is u8"),
     }
 }
+
+/// §2 renders are deterministic too: the same digests twice.
+#[test]
+fn texel_renders_give_identical_digests() {
+    let mut s = scenes::default_settings("needle-bundle").unwrap();
+    s.apply("width", "40").unwrap();
+    s.apply("height", "30").unwrap();
+    let d = || -> Vec<u64> {
+        let scene = scenes::build_texels("needle-bundle", &s).unwrap();
+        sylva::stages::render_section2(&scene, &s, &mut |_| {})
+            .unwrap()
+            .iter()
+            .map(|st| st.digest())
+            .collect()
+    };
+    assert_eq!(d(), d());
+}

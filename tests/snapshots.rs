@@ -83,3 +83,35 @@ fn poplars_sunset_every_stage() {
 fn willow_sunshine_every_stage() {
     snapshot_scene("willow-sunshine");
 }
+
+fn snapshot_texel_scene(name: &str, w: &str, h: &str) {
+    let mut s = scenes::default_settings(name).unwrap();
+    s.apply("width", w).unwrap();
+    s.apply("height", h).unwrap();
+    let scene = scenes::build_texels(name, &s).unwrap();
+    let stages = sylva::stages::render_section2(&scene, &s, &mut |_| {}).unwrap();
+    assert_eq!(
+        stages.iter().map(|st| st.name).collect::<Vec<_>>(),
+        sylva::stages::SECTION2_STAGES
+    );
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.set_omit_expression(true);
+    settings.bind(|| {
+        for st in &stages {
+            insta::assert_snapshot!(format!("{name}-{}", st.name), summary(st));
+            insta::assert_binary_snapshot!(&format!("{name}-{}-view.png", st.name), png(st));
+        }
+    });
+}
+
+#[test]
+fn pine_every_stage() {
+    snapshot_texel_scene("pine", "96", "72");
+}
+
+#[test]
+fn needle_bundle_every_stage() {
+    snapshot_texel_scene("needle-bundle", "80", "60");
+}

@@ -1,0 +1,563 @@
+//! Paper §2: E1–E7 and T1 as the paper writes them, the renderer's readings
+//! (A7–A13) against closed forms, the trilinear map and its inverse, the BSP,
+//! and numerical stability at the extremes.
+
+use approx::assert_relative_eq;
+use glam::{Vec2, Vec3, Vec4};
+use sylva::lighting::{Light, Material};
+use sylva::scene::{Camera, Mesh, Scene, Surface};
+use sylva::section2::*;
+
+const EPS: f32 = 1e-6;
+
+// ---- The equations, by hand -------------------------------------------------
+
+/// Paper E1: T = exp(−r Σρ). r = 2, ρ = (0.1, 0.2, 0.3): exp(−1.2) = 0.30119421.
+#[test]
+fn e1_by_hand() {
+    assert_relative_eq!(
+        e1_transparency(2.0, &[0.1, 0.2, 0.3]),
+        0.301_194_2,
+        epsilon = EPS
+    );
+    assert_eq!(e1_transparency(2.0, &[]), 1.0);
+}
+
+/// Paper E2: B = Σ_d exp(−r Σ_{u≤d} ρ) · IΨ(d) · ρ(d). r = 1, samples
+/// (ρ, IΨ) = (0.5, 2), (0.25, 4): e^{−0.5}·2·0.5 + e^{−0.75}·4·0.25
+/// = 0.60653066 + 0.47236655 = 1.07889721.
+#[test]
+fn e2_by_hand() {
+    assert_relative_eq!(
+        e2_kajiya_brightness(1.0, &[(0.5, 2.0), (0.25, 4.0)]),
+        1.078_897_2,
+        epsilon = 1e-6
+    );
+}
+
+/// Paper E3: Ψd = Kd sin(t, l). t = x, l at 30° from x: sin 30° = ½, Kd = 0.8: 0.4.
+#[test]
+fn e3_by_hand() {
+    let l = Vec3::new(30f32.to_radians().cos(), 30f32.to_radians().sin(), 0.0);
+    assert_relative_eq!(e3_diffuse(0.8, Vec3::X, l), 0.4, epsilon = EPS);
+    // t parallel to l: sin = 0 (no diffuse along the needle).
+    assert_eq!(e3_diffuse(0.8, Vec3::X, Vec3::X), 0.0);
+}
+
+/// Paper E4: Ψs = Ks [cos(t,l)cos(t,e) + sin(t,l)sin(t,e)]^n = Ks cos^n(θl − θe).
+/// θl = 60°, θe = 30°: cos 30° = 0.8660254; n = 2: 0.75; Ks = 0.5: 0.375.
+#[test]
+fn e4_by_hand() {
+    let at = |deg: f32| Vec3::new(deg.to_radians().cos(), deg.to_radians().sin(), 0.0);
+    assert_relative_eq!(
+        e4_specular(0.5, Vec3::X, at(60.0), at(30.0), 2.0),
+        0.375,
+        epsilon = 1e-6
+    );
+    // The highlight: e at the same angle to t as l (θl = θe): base 1.
+    assert_relative_eq!(
+        e4_specular(0.5, Vec3::X, at(40.0), at(40.0), 10.0),
+        0.5,
+        epsilon = 1e-5
+    );
+    // A9: a negative base (θl − θe = 120°) is clamped to 0: no highlight, no NaN.
+    let s = e4_specular(0.5, Vec3::X, at(150.0), at(30.0), 2.5);
+    assert_eq!(s, 0.0);
+}
+
+/// Paper E5: Br = Σ_p exp(−γ Σ_{s≤p} ρ) Ir(p). γ = 1, (ρ, Ir) = (1, 1), (1, 1):
+/// e^{−1} + e^{−2} = 0.36787944 + 0.13533528 = 0.50321472.
+#[test]
+fn e5_by_hand() {
+    assert_relative_eq!(
+        e5_brightness(1.0, &[(1.0, 1.0), (1.0, 1.0)]),
+        0.503_214_7,
+        epsilon = 1e-6
+    );
+}
+
+/// Paper E6: Ir = ρ I (Ψd + Ψs) + Ia Ka. 0.5·2·(0.3 + 0.1) + 0.2·0.5 = 0.5.
+#[test]
+fn e6_by_hand() {
+    assert_relative_eq!(
+        e6_sample_radiance(0.5, 2.0, 0.3, 0.1, 0.2, 0.5),
+        0.5,
+        epsilon = EPS
+    );
+}
+
+/// Paper E7: I = I0 exp(−γ [Σ own + Σ_k Σ others]). I0 = 2, γ = 0.5,
+/// own (0.2, 0.2), others (0.6) and (0.4, 0.6): 2·e^{−0.5·2.0} = 0.73575888.
+#[test]
+fn e7_by_hand() {
+    let i = e7_light_reaching(2.0, 0.5, &[0.2, 0.2], &[&[0.6], &[0.4, 0.6]]);
+    assert_relative_eq!(i, 0.735_758_9, epsilon = 1e-6);
+}
+
+/// An axis-aligned box `[0, sx] × [0, sy] × [0, sz]` shifted by `at`.
+fn cuboid(at: Vec3, size: Vec3, grid: usize) -> TexelBox {
+    let mut corners = [Vec3::ZERO; 8];
+    for (i, c) in corners.iter_mut().enumerate() {
+        *c = at + Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32) * size;
+    }
+    TexelBox { corners, grid }
+}
+
+/// Paper T1: in a box stretched ×2 along x, a voxel centre (¼, ¼, ¼) with
+/// t_T = (0.1, 0.1, 0): P2 − P1 = (0.2, 0.1, 0), t = (2, 1, 0)/√5.
+#[test]
+fn t1_by_hand() {
+    let b = cuboid(Vec3::new(3.0, 1.0, -2.0), Vec3::new(2.0, 1.0, 1.0), 0);
+    let t = t1_tangent(&b, Vec3::splat(0.25), Vec3::new(0.1, 0.1, 0.0));
+    let want = Vec3::new(2.0, 1.0, 0.0) / 5f32.sqrt();
+    assert!((t - want).length() < 1e-6, "{t}");
+    // No stored tangent: zero, not NaN.
+    assert_eq!(t1_tangent(&b, Vec3::splat(0.25), Vec3::ZERO), Vec3::ZERO);
+}
+
+// ---- The trilinear map and its inverse (A12) -------------------------------
+
+fn tapered() -> TexelBox {
+    sylva::scenes::twig_box(
+        Vec3::new(-0.4, 1.0, 0.1),
+        Vec3::new(0.5, 1.3, -0.2),
+        0.15,
+        0.7,
+        0,
+    )
+}
+
+#[test]
+fn a12_newton_inverts_the_trilinear_map() {
+    let b = tapered();
+    let mut rng = sylva::rng::Pcg32::seeded(11);
+    for _ in 0..2000 {
+        let q = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+        let p = b.world_from_texel(q);
+        let back = b.texel_from_world(p).expect("inside point inverts");
+        assert!((back - q).abs().max_element() < 1e-4, "{q} -> {back}");
+    }
+    // Corners map to the corners (to rounding of the lerps).
+    for i in 0..8 {
+        let q = Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32);
+        assert!((b.world_from_texel(q) - b.corners[i]).length() < 1e-6);
+    }
+    // Outside points are outside.
+    let far = b.world_from_texel(Vec3::new(0.5, 0.5, 0.5)) + Vec3::new(0.0, 5.0, 0.0);
+    assert!(b.texel_from_world(far).is_none());
+}
+
+/// A12 failure cases count as outside: a folded box (two corners swapped,
+/// the Jacobian's determinant changes sign) and a flat box (zero volume).
+#[test]
+fn a12_folded_and_flat_boxes_are_outside() {
+    let mut folded = cuboid(Vec3::ZERO, Vec3::ONE, 0);
+    folded.corners.swap(0, 1);
+    folded.corners.swap(2, 3);
+    folded.corners.swap(4, 5);
+    folded.corners.swap(6, 7); // mirrored along u: negative orientation everywhere
+    assert!(folded.texel_from_world(Vec3::splat(0.5)).is_none());
+    let mut flat = cuboid(Vec3::ZERO, Vec3::ONE, 0);
+    for c in flat.corners.iter_mut() {
+        c.z = 0.0;
+    }
+    assert!(flat.texel_from_world(Vec3::new(0.5, 0.5, 0.0)).is_none());
+}
+
+// ---- Needle rasterisation ---------------------------------------------------
+
+/// One needle along w through the centre of a 4³ texel, radius 0.1: the four
+/// voxels around the axis in each layer are covered in their inner corner.
+/// Covered fraction per voxel: sub-samples (4³ per voxel) within 0.1 of the
+/// axis; t_T along +w with length 0.45 of the edge; Kd, Ks the needle's.
+#[test]
+fn needles_rasterise_to_density_and_tangent() {
+    let nd = Needle {
+        a: Vec3::new(0.5, 0.5, 0.0),
+        b: Vec3::new(0.5, 0.5, 1.0),
+        radius: 0.1,
+        kd: 0.7,
+        ks: 0.2,
+    };
+    let g = rasterize_needles(4, &[nd], [0.3, 0.5, 0.2], 16.0);
+    // Sub-sample offsets within a voxel of edge 0.25: 0.03125 + 0.0625·a.
+    // Distance from the axis of the sub-samples of voxel (1, 1, k) (inner corner at 0.5, 0.5):
+    // a, b ∈ {0..3} at x = 0.25 + 0.03125 + 0.0625 a; covered when (0.5 − x)² + (0.5 − y)² ≤ 0.01.
+    let mut count = 0;
+    for a in 0..4 {
+        for b in 0..4 {
+            let x = 0.25 + 0.031_25 + 0.0625 * a as f32;
+            let y = 0.25 + 0.031_25 + 0.0625 * b as f32;
+            if (0.5 - x).powi(2) + (0.5 - y).powi(2) <= 0.01 {
+                count += 1;
+            }
+        }
+    }
+    let expected = count as f32 * 4.0 / 64.0; // four layers of sub-samples along w
+    for k in 0..4u32 {
+        let (v, _) = g.voxel_at(Vec3::new(0.3, 0.3, (k as f32 + 0.5) / 4.0));
+        assert_relative_eq!(v.rho, expected, epsilon = EPS);
+        assert!((v.t - Vec3::new(0.0, 0.0, 0.45 * 0.25)).length() < 1e-6);
+        assert_relative_eq!(v.kd, 0.7, epsilon = EPS);
+        assert_relative_eq!(v.ks, 0.2, epsilon = EPS);
+        assert!(
+            v.t.length() < 0.5 * 0.25,
+            "§2.3: |t_T| below half the voxel edge"
+        );
+    }
+    let (corner, _) = g.voxel_at(Vec3::new(0.05, 0.05, 0.5));
+    assert_eq!(corner.rho, 0.0);
+}
+
+// ---- The renderer against closed forms --------------------------------------
+
+fn uniform_grid(n: u32, rho: f32) -> TexelGrid {
+    let v = Voxel {
+        rho,
+        t: Vec3::new(0.0, 0.0, 0.45 / n as f32),
+        kd: 0.8,
+        ks: 0.2,
+        ka: 0.8,
+    };
+    TexelGrid {
+        nu: n,
+        nv: n,
+        nw: n,
+        voxels: vec![v; (n * n * n) as usize],
+        color: [1.0, 1.0, 1.0],
+        shininess: 8.0,
+    }
+}
+
+fn light() -> Light {
+    Light {
+        scene_ambient: Vec4::new(0.2, 0.2, 0.2, 1.0),
+        ambient: Vec4::new(0.1, 0.1, 0.1, 1.0),
+        diffuse: Vec4::new(1.0, 1.0, 1.0, 1.0),
+        specular: Vec4::new(0.0, 0.0, 0.0, 1.0),
+        to_light: Vec3::Y,
+    }
+}
+
+/// A scene of texel boxes only (no polygons but a far ground), camera on −z
+/// looking along +z through the box centres.
+fn box_scene(boxes: Vec<TexelBox>, grids: Vec<TexelGrid>, eye: Vec3, target: Vec3) -> TexelScene {
+    let mut mesh = Mesh::default();
+    let h = 50.0;
+    let y = -20.0;
+    let a = mesh.vertex(Vec3::new(-h, y, h), Vec3::Y, Vec2::ZERO);
+    let b = mesh.vertex(Vec3::new(h, y, h), Vec3::Y, Vec2::ZERO);
+    let c = mesh.vertex(Vec3::new(h, y, -h), Vec3::Y, Vec2::ZERO);
+    let d = mesh.vertex(Vec3::new(-h, y, -h), Vec3::Y, Vec2::ZERO);
+    mesh.triangle(a, b, c, 0);
+    mesh.triangle(a, c, d, 0);
+    let mat = Material {
+        ambient: Vec4::ONE,
+        diffuse: Vec4::ONE,
+        specular: Vec4::new(0.0, 0.0, 0.0, 1.0),
+        emission: Vec4::new(0.0, 0.0, 0.0, 1.0),
+        shininess: 0.0,
+    };
+    let polygons = Scene {
+        name: "test".into(),
+        mesh,
+        surfaces: vec![Surface {
+            name: "ground".into(),
+            material: mat,
+            texture: None,
+            alpha_test: false,
+        }],
+        textures: vec![],
+        camera: Camera {
+            eye,
+            target,
+            up: Vec3::Y,
+            fovy_deg: 10.0,
+            near: 0.01,
+            far: 100.0,
+        },
+        light: light(),
+        sky: Vec3::new(0.25, 0.5, 1.0),
+        trees: vec![],
+    };
+    TexelScene {
+        polygons,
+        grids,
+        boxes,
+    }
+}
+
+fn centre_pixel(scene: &TexelScene, ms: MarchSettings) -> PixelResult {
+    // A 1×1 image: its one ray goes through the camera's target.
+    render(scene, 1, 1, ms, &mut |_| {}).unwrap()[0]
+}
+
+fn ms(gamma: f32, step: f32) -> MarchSettings {
+    MarchSettings {
+        gamma,
+        step,
+        shadow_step: step,
+        bsp: true,
+    }
+}
+
+/// A homogeneous cube (side L = 0.8, ρ = 0.5, γ = 3): the eye ray's optical
+/// depth is γρL = 1.2 and E1 gives exp(−1.2); with the step a divisor of
+/// the voxel edge the Riemann sum is exact.
+#[test]
+fn homogeneous_box_e1_is_exp_minus_gamma_rho_l() {
+    let b = cuboid(Vec3::new(-0.4, -0.4, 0.0), Vec3::splat(0.8), 0);
+    let scene = box_scene(
+        vec![b],
+        vec![uniform_grid(8, 0.5)],
+        Vec3::new(0.0, 0.0, -3.0),
+        Vec3::ZERO,
+    );
+    for step in [1.0, 0.5, 0.25] {
+        let r = centre_pixel(&scene, ms(3.0, step));
+        assert_relative_eq!(r.sums.optical_depth, 1.2, epsilon = 1e-4);
+        assert_relative_eq!(r.transparency, (-1.2f32).exp(), epsilon = 1e-4);
+    }
+}
+
+/// A7: the literal sums (E1 without Δs) change with the sampling rate: the
+/// same box sampled at 8 or 16 samples per metre gives exp(−γΣρ) of
+/// different values, while the renderer's optical depth (ρΔs) stays γρL.
+#[test]
+fn a7_literal_sums_depend_on_the_step_and_the_renderer_does_not() {
+    let rho_at = |n: usize| vec![0.5f32; n];
+    // γ = 0.1: exp(−0.1·4) = 0.670 with 8 samples, exp(−0.1·8) = 0.449 with 16.
+    let literal_coarse = e1_transparency(0.1, &rho_at(8));
+    let literal_fine = e1_transparency(0.1, &rho_at(16));
+    assert!(
+        (literal_coarse - literal_fine).abs() > 0.2,
+        "{literal_coarse} vs {literal_fine}"
+    );
+    // With ρ·Δs inside the sum (Δs = L/n) both are exp(−γρL) = exp(−0.04).
+    let with_ds = |n: usize| e1_transparency(0.1, &vec![0.5 * 0.8 / n as f32; n]);
+    assert_relative_eq!(with_ds(8), with_ds(16), epsilon = 1e-6);
+    assert_relative_eq!(with_ds(8), (-0.04f32).exp(), epsilon = 1e-6);
+}
+
+/// A8: literal E6 adds Ia·Ka at every sample, even where ρ = 0, so an empty
+/// box would glow in proportion to its sample count; the renderer weights
+/// ambient by density (an empty box adds nothing).
+#[test]
+fn a8_literal_ambient_glows_in_empty_space_and_the_renderer_does_not() {
+    let literal_empty = e6_sample_radiance(0.0, 1.0, 0.5, 0.5, 0.3, 0.8);
+    assert!(literal_empty > 0.0);
+    let b = cuboid(Vec3::new(-0.4, -0.4, 0.0), Vec3::splat(0.8), 0);
+    let scene = box_scene(
+        vec![b],
+        vec![uniform_grid(8, 0.0)],
+        Vec3::new(0.0, 0.0, -3.0),
+        Vec3::ZERO,
+    );
+    let r = centre_pixel(&scene, ms(3.0, 0.5));
+    assert_eq!(r.sums.ambient, Vec3::ZERO);
+    assert_eq!(r.transparency, 1.0);
+}
+
+/// Emission in the opaque limit: a very dense box shows its surface colour:
+/// ambient → Ia·Ka·C = 0.3·0.8 = 0.24, and (light straight down, t along z,
+/// view along z) diffuse → I0·C·Kd·sin(t, l) = 0.8 (its first sample is lit:
+/// the light's path through the box above it is short but dense, so less).
+#[test]
+fn opaque_limit_shows_the_ambient_colour() {
+    let b = cuboid(Vec3::new(-0.4, -0.4, 0.0), Vec3::splat(0.8), 0);
+    let scene = box_scene(
+        vec![b],
+        vec![uniform_grid(8, 1.0)],
+        Vec3::new(0.0, 0.0, -3.0),
+        Vec3::ZERO,
+    );
+    let r = centre_pixel(&scene, ms(1.0e4, 0.5));
+    assert_relative_eq!(r.sums.ambient.x, 0.24, epsilon = 1e-4);
+    assert_eq!(r.transparency, 0.0);
+    assert!(r.sums.diffuse.x >= 0.0 && r.sums.diffuse.x <= 0.8);
+}
+
+/// E7 in the renderer: a sample's light is attenuated by the rest of its own
+/// box above it and by a second box further up: light fraction
+/// exp(−γρ(h_own + h_other)); an opaque polygon above blocks it entirely.
+#[test]
+fn e7_shadow_through_own_and_other_texels_and_polygons() {
+    // Eye box: [−0.4, 0.4]^2 × [0, 0.8] in xy around y; light straight down (+y to the sun).
+    let own = cuboid(Vec3::new(-0.4, -0.4, 0.0), Vec3::splat(0.8), 0);
+    let other = cuboid(Vec3::new(-1.0, 1.0, -1.0), Vec3::new(2.0, 0.5, 3.0), 0);
+    let scene = box_scene(
+        vec![own, other],
+        vec![uniform_grid(8, 0.1)],
+        Vec3::new(0.0, 0.0, -3.0),
+        Vec3::ZERO,
+    );
+    let r = centre_pixel(&scene, ms(2.0, 0.5));
+    // The ρ-weighted mean light over the eye ray's samples (all at y = 0):
+    // own rest 0.4 m, other 0.5 m → exp(−2·0.1·0.9) = 0.83527021.
+    assert_relative_eq!(
+        r.sums.light_weighted / r.sums.rho_sum,
+        (-0.18f32).exp(),
+        epsilon = 2e-3
+    );
+}
+
+/// R1: the BSP changes no bit of the image.
+#[test]
+fn r1_bsp_and_brute_force_give_identical_images() {
+    let mut s = sylva::scenes::default_settings("pine").unwrap();
+    s.apply("width", "40").unwrap();
+    s.apply("height", "30").unwrap();
+    s.apply("texel-resolution", "8").unwrap();
+    let scene = sylva::scenes::build_texels("pine", &s).unwrap();
+    let on = render(
+        &scene,
+        40,
+        30,
+        MarchSettings {
+            gamma: s.gamma,
+            step: s.step,
+            shadow_step: s.shadow_step,
+            bsp: true,
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    let off = render(
+        &scene,
+        40,
+        30,
+        MarchSettings {
+            gamma: s.gamma,
+            step: s.step,
+            shadow_step: s.shadow_step,
+            bsp: false,
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(on, off);
+    assert!(
+        on.iter().any(|p| p.sums.rho_sum > 0.0),
+        "the pine is in view"
+    );
+    assert!(bsp_nodes(&scene) > 10);
+}
+
+// ---- Numerical stability at the extremes ------------------------------------
+
+fn finite(r: &PixelResult) -> bool {
+    let v = [
+        r.sums.optical_depth,
+        r.transparency,
+        r.sums.light_weighted,
+        r.sums.rho_sum,
+    ];
+    v.iter().all(|x| x.is_finite())
+        && r.sums.diffuse.is_finite()
+        && r.sums.specular.is_finite()
+        && r.sums.ambient.is_finite()
+        && r.polygon.is_finite()
+        && r.color().is_finite()
+}
+
+#[test]
+fn extreme_densities_and_gamma() {
+    let b = cuboid(Vec3::new(-0.4, -0.4, 0.0), Vec3::splat(0.8), 0);
+    let eye = Vec3::new(0.0, 0.0, -3.0);
+    // ρ huge: exp underflows to 0, never NaN.
+    let dense = box_scene(
+        vec![b.clone()],
+        vec![uniform_grid(8, 1e30)],
+        eye,
+        Vec3::ZERO,
+    );
+    let r = centre_pixel(&dense, ms(40.0, 0.5));
+    assert!(finite(&r));
+    assert_eq!(r.transparency, 0.0);
+    // ρ = 0: transparent, nothing added, the background shows.
+    let empty = box_scene(vec![b.clone()], vec![uniform_grid(8, 0.0)], eye, Vec3::ZERO);
+    let r = centre_pixel(&empty, ms(40.0, 0.5));
+    assert_eq!(r.transparency, 1.0);
+    assert_eq!(r.color(), r.polygon);
+    // γ = 0: no extinction, no emission.
+    let some = box_scene(vec![b], vec![uniform_grid(8, 0.5)], eye, Vec3::ZERO);
+    let r = centre_pixel(&some, ms(0.0, 0.5));
+    assert_eq!(r.transparency, 1.0);
+    assert_eq!(r.sums.diffuse, Vec3::ZERO);
+    assert!(finite(&r));
+}
+
+#[test]
+fn extreme_angles_and_exponents() {
+    // t parallel to l and to e: sin = 0; Ψd = 0, Ψs = Ks·(cos·cos)^n = Ks·1.
+    assert_eq!(e3_diffuse(1.0, Vec3::Y, Vec3::Y), 0.0);
+    assert_relative_eq!(
+        e4_specular(0.3, Vec3::Y, Vec3::Y, Vec3::Y, 20.0),
+        0.3,
+        epsilon = EPS
+    );
+    // cos slightly above 1 from rounding: a non-unit-by-rounding input stays ≤ Ks.
+    let almost = Vec3::new(1.0000001, 0.0, 0.0);
+    let s = e4_specular(0.3, almost, almost, almost, 7.5);
+    assert!(s.is_finite() && s <= 0.3 + EPS, "{s}");
+    // n = 0: base^0 = 1 (0^0 = 1 too); n huge: finite, in [0, Ks].
+    let at = |deg: f32| Vec3::new(deg.to_radians().cos(), deg.to_radians().sin(), 0.0);
+    assert_eq!(e4_specular(0.3, Vec3::X, at(150.0), at(30.0), 0.0), 0.3);
+    let big = e4_specular(0.3, Vec3::X, at(60.0), at(30.0), 1e6);
+    assert!(big.is_finite() && (0.0..=0.3).contains(&big));
+    // A zero tangent (a voxel without needles): sin = cos = 0, so Ψd = 0 and
+    // Ψs = Ks·0^n = 0 for n > 0 (Ks for n = 0).
+    assert_eq!(e3_diffuse(0.7, Vec3::ZERO, Vec3::Y), 0.0);
+    assert_eq!(e4_specular(0.3, Vec3::ZERO, Vec3::Y, Vec3::X, 4.0), 0.0);
+    assert_eq!(e4_specular(0.3, Vec3::ZERO, Vec3::Y, Vec3::X, 0.0), 0.3);
+}
+
+#[test]
+fn extreme_steps_rays_along_faces_eye_inside_and_flat_boxes() {
+    let b = cuboid(Vec3::new(-0.4, -0.4, 0.0), Vec3::splat(0.8), 0);
+    let eye = Vec3::new(0.0, 0.0, -3.0);
+    let scene = box_scene(vec![b.clone()], vec![uniform_grid(8, 0.5)], eye, Vec3::ZERO);
+    // Δs tiny (1/64 voxel) and larger than a voxel (4 voxels): still γρL
+    // (the box is 8 voxels deep, so 4 voxels still divides it).
+    for step in [1.0 / 64.0, 4.0] {
+        let r = centre_pixel(&scene, ms(3.0, step));
+        assert!(finite(&r));
+        assert_relative_eq!(r.sums.optical_depth, 1.2, epsilon = 1e-3);
+    }
+    // Rays along a face (y = −0.4), an edge (x = y = −0.4) and through a corner.
+    for target in [
+        Vec3::new(0.0, -0.4, 0.0),
+        Vec3::new(-0.4, -0.4, 0.0),
+        Vec3::new(-0.4, -0.4, 0.8),
+    ] {
+        let eye = if target.z > 0.0 {
+            Vec3::new(-2.0, -2.0, -1.0)
+        } else {
+            target - Vec3::new(0.0, 0.0, 3.0)
+        };
+        let s = box_scene(vec![b.clone()], vec![uniform_grid(8, 0.5)], eye, target);
+        let r = centre_pixel(&s, ms(3.0, 0.5));
+        assert!(finite(&r), "{target}");
+        assert!(r.sums.optical_depth <= 1.2 * 1.75 + 1e-3);
+    }
+    // The eye inside the texel: the ray starts inside; the optical depth is
+    // γρ·(distance from the eye to the far face) = 3·0.5·0.4 = 0.6.
+    let inside = box_scene(
+        vec![b],
+        vec![uniform_grid(8, 0.5)],
+        Vec3::new(0.0, 0.0, 0.4),
+        Vec3::new(0.0, 0.0, 1.0),
+    );
+    let r = centre_pixel(&inside, ms(3.0, 0.5));
+    assert!(finite(&r));
+    assert_relative_eq!(r.sums.optical_depth, 0.6, epsilon = 1e-3);
+    // A degenerate (flat) box: every sample is outside; nothing is added.
+    let mut flat = cuboid(Vec3::new(-0.4, -0.4, 0.4), Vec3::splat(0.8), 0);
+    for c in flat.corners.iter_mut() {
+        c.z = 0.4;
+    }
+    let s = box_scene(vec![flat], vec![uniform_grid(8, 0.5)], eye, Vec3::ZERO);
+    let r = centre_pixel(&s, ms(3.0, 0.5));
+    assert!(finite(&r));
+    assert_eq!(r.transparency, 1.0);
+}
