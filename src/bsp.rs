@@ -256,7 +256,9 @@ impl Bsp {
                         continue;
                     }
                     let ts = (split - oa) * inv_d[a];
-                    if ts > t1 || ts < 0.0 {
+                    // ts ≤ 0: the plane is behind (or at) the origin, so the
+                    // ray stays on the side it is heading into.
+                    if ts > t1 || ts <= 0.0 {
                         stack.push((near, t0, t1));
                     } else if ts < t0 {
                         stack.push((far, t0, t1));

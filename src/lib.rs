@@ -49,6 +49,7 @@ pub mod scene;
 pub mod scenes;
 pub mod section1;
 pub mod section2;
+pub mod section3;
 pub mod settings;
 pub mod stages;
 pub mod weber_penn;

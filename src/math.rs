@@ -40,6 +40,12 @@ pub fn acos(x: f32) -> f32 {
     libm::acosf(x)
 }
 
+/// Base-2 logarithm.
+#[inline]
+pub fn log2(x: f32) -> f32 {
+    libm::log2f(x)
+}
+
 /// Tangent of `x` radians.
 #[inline]
 pub fn tan(x: f32) -> f32 {

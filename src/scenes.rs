@@ -10,6 +10,9 @@ use crate::math;
 use crate::rng::Pcg32;
 use crate::scene::{sun_direction, Camera, Mesh, Scene, Surface, Texture, TreeInfo};
 use crate::section2::{needle_bundle, TexelBox, TexelGrid, TexelScene};
+use crate::section3::{
+    filter_volume, terrain_mesh, Texcell, VolumeLevel, VolumeScene, VolumeTexture, VolumeVoxel,
+};
 use crate::settings::Settings;
 use crate::weber_penn::{self, LeafShape, Species, PRESETS};
 use alloc::format;
@@ -19,13 +22,15 @@ use core::f32::consts::PI;
 use glam::{Vec2, Vec3, Vec4};
 
 /// Names of the built-in scenes, in the order `sylva scenes` prints them.
-pub const SCENES: [&str; 6] = [
+pub const SCENES: [&str; 8] = [
     "broadleaf",
     "poplars-sunset",
     "willow-sunshine",
     "broadleaf-1m",
     "pine",
     "needle-bundle",
+    "forest",
+    "overlap",
 ];
 
 /// The technique a built-in scene is drawn with.
@@ -35,6 +40,8 @@ pub enum Technique {
     Polygons,
     /// §2: texels and polygons, ray traced with volume rendering.
     Texels,
+    /// §3: volumetric textures in texcells over a terrain, V1 compositing.
+    Volumes,
 }
 
 /// The technique of a built-in scene.
@@ -44,6 +51,7 @@ pub fn technique(name: &str) -> Result<Technique, Error> {
             Ok(Technique::Polygons)
         }
         "pine" | "needle-bundle" => Ok(Technique::Texels),
+        "forest" | "overlap" => Ok(Technique::Volumes),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
 }
@@ -76,6 +84,17 @@ pub fn default_settings(name: &str) -> Result<Settings, Error> {
             s.sun_azimuth_deg = -60.0;
             s.sun_elevation_deg = 40.0;
         }
+        "forest" => {
+            s.trees = 350;
+            s.sun_azimuth_deg = -40.0;
+            s.sun_elevation_deg = 35.0;
+        }
+        "overlap" => {
+            s.width = 160;
+            s.height = 120;
+            s.sun_azimuth_deg = -30.0;
+            s.sun_elevation_deg = 60.0;
+        }
         "needle-bundle" => {
             s.width = 320;
             s.height = 240;
@@ -95,8 +114,8 @@ pub fn build(name: &str, settings: &Settings) -> Result<Scene, Error> {
         "poplars-sunset" => poplars_sunset(settings),
         "willow-sunshine" => willow_sunshine(settings),
         "broadleaf-1m" => broadleaf_1m(settings),
-        "pine" | "needle-bundle" => Err(Error::Degenerate(format!(
-            "scene '{name}' is drawn by §2 texels; build it with scenes::build_texels"
+        "pine" | "needle-bundle" | "forest" | "overlap" => Err(Error::Degenerate(format!(
+            "scene '{name}' is not drawn by §1 polygons"
         ))),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
@@ -593,4 +612,169 @@ pub fn broadleaf_1m(s: &Settings) -> Result<Scene, Error> {
         daylight(s),
         Vec3::new(0.62, 0.75, 0.9),
     ))
+}
+
+/// A14: the volumetric texture of one tree of `species`, grown from its own
+/// stream `srandom(seed, VOLUME_STREAM + k)` (k its place in the preset list)
+/// at the origin and filtered into `n³` voxels over its bounds (square in x, z;
+/// from the ground to its top).
+pub fn species_volume(species: &str, s: &Settings, n: u32) -> Result<VolumeTexture, Error> {
+    let sp = Species::preset(species)?;
+    let mut b = Builder::new(s.seed, 1.0);
+    let (bark, leaf) = b.surfaces_for(&sp);
+    let k = PRESETS.iter().position(|(p, _)| *p == species).unwrap_or(0) as u64;
+    let mut rng = Pcg32::new(s.seed, VOLUME_STREAM + k);
+    let tree = weber_penn::grow(&sp, s.detail, &mut rng, Vec3::ZERO, 0.0)?;
+    weber_penn::mesh_tree(&tree, &s.detail, &mut b.mesh, bark, leaf);
+    let (lo, hi) = tree.stats().bounds;
+    let half = lo.x.abs().max(hi.x.abs()).max(lo.z.abs()).max(hi.z.abs());
+    let scene = b.finish(
+        species,
+        Camera {
+            eye: Vec3::Z,
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fovy_deg: 45.0,
+            near: 0.1,
+            far: 10.0,
+        },
+        daylight(s),
+        Vec3::ZERO,
+    );
+    let mut v = filter_volume(
+        &scene,
+        0,
+        Vec3::new(-half, 0.0, -half),
+        Vec3::new(half, hi.y, half),
+        n,
+    )?;
+    v.species = species.to_string();
+    Ok(v)
+}
+
+/// First PCG32 stream of the trees a volume is made from.
+pub const VOLUME_STREAM: u64 = 3 << 32;
+
+/// The hills of `forest`: a sum of sines, metres.
+pub fn forest_height(x: f32, z: f32) -> f32 {
+    12.0 * math::sin(x / 37.0) * math::cos(z / 29.0)
+        + 6.0 * math::sin((x + z) / 17.0)
+        + 3.0 * math::cos((x - 2.0 * z) / 11.0)
+}
+
+/// `forest` (Fig. 12): far trees of three species (quaking aspen, Lombardy
+/// poplar, small pine) as volumetric textures in texcells on hills: a
+/// jittered grid, 13 m apart, in front of the camera; each box scaled
+/// 0.8–1.2, turned, and sheared to the slope under it.
+pub fn forest(s: &Settings) -> Result<VolumeScene, Error> {
+    let n = s.volume_resolution;
+    let species = ["quaking-aspen", "lombardy-poplar", "small-pine"];
+    let volumes = species
+        .iter()
+        .map(|sp| species_volume(sp, s, n))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut b = Builder::new(s.seed, 1.0);
+    b.mesh = Mesh::default();
+    terrain_mesh(&mut b.mesh, 260.0, 64, &forest_height, 0);
+    let mut cells = Vec::new();
+    let cols = 25u32;
+    for i in 0..s.trees {
+        // Tree i's spot and look come from its own stream.
+        let mut rng = Pcg32::new(s.seed, TREE_STREAM + i as u64);
+        let (row, col) = ((i / cols) as f32, (i % cols) as f32);
+        let x = (col - (cols - 1) as f32 * 0.5) * 13.0 + rng.range(-4.0, 4.0);
+        let z = -40.0 - row * 13.0 + rng.range(-4.0, 4.0);
+        let pick = rng.next_f32();
+        let v = if pick < 0.45 {
+            0
+        } else if pick < 0.7 {
+            1
+        } else {
+            2
+        };
+        let scale = rng.range(0.8, 1.2);
+        let yaw = rng.range(0.0, 2.0 * PI);
+        let e = 0.5;
+        let slope = Vec2::new(
+            (forest_height(x + e, z) - forest_height(x - e, z)) / (2.0 * e),
+            (forest_height(x, z + e) - forest_height(x, z - e)) / (2.0 * e),
+        );
+        let base = Vec3::new(x, forest_height(x, z), z);
+        cells.push(Texcell::new(v, base, volumes[v].size * scale, yaw, slope));
+    }
+    let camera = Camera {
+        eye: Vec3::new(0.0, 45.0, 60.0),
+        target: Vec3::new(0.0, 0.0, -130.0),
+        up: Vec3::Y,
+        fovy_deg: 45.0,
+        near: 0.5,
+        far: 1000.0,
+    };
+    let polygons = b.finish("forest", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
+    Ok(VolumeScene {
+        polygons,
+        volumes,
+        cells,
+    })
+}
+
+/// A uniform test volume: density `d` everywhere, normal spread 1, `albedo`.
+pub fn uniform_volume(n: u32, d: f32, albedo: Vec3, size: Vec3) -> VolumeTexture {
+    let mut levels = Vec::new();
+    let mut m = n;
+    loop {
+        levels.push(VolumeLevel { n: m, voxels: alloc::vec![VolumeVoxel { density: d, normal: Vec3::ZERO, albedo }; (m * m * m) as usize] });
+        if m == 1 {
+            break;
+        }
+        m /= 2;
+    }
+    VolumeTexture {
+        levels,
+        size,
+        species: String::from("uniform"),
+    }
+}
+
+/// `overlap`: two interpenetrating boxes (a red and a blue uniform volume,
+/// 4 m cubes overlapping by 2 m along x) on flat ground, for the V1 tests.
+pub fn overlap(s: &Settings) -> Result<VolumeScene, Error> {
+    let size = Vec3::splat(4.0);
+    let volumes = alloc::vec![
+        uniform_volume(16, 1.0, Vec3::new(0.9, 0.2, 0.2), size),
+        uniform_volume(16, 1.0, Vec3::new(0.2, 0.3, 0.9), size),
+    ];
+    let mut b = Builder::new(s.seed, 1.0);
+    b.mesh = Mesh::default();
+    terrain_mesh(&mut b.mesh, 20.0, 4, &|_, _| 0.0, 0);
+    let cells = alloc::vec![
+        Texcell::new(0, Vec3::new(-1.0, 0.0, 0.0), size, 0.0, Vec2::ZERO),
+        Texcell::new(1, Vec3::new(1.0, 0.0, 0.0), size, 0.0, Vec2::ZERO),
+    ];
+    let camera = Camera {
+        eye: Vec3::new(0.0, 2.0, 14.0),
+        target: Vec3::new(0.0, 2.0, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 35.0,
+        near: 0.1,
+        far: 100.0,
+    };
+    let polygons = b.finish("overlap", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
+    Ok(VolumeScene {
+        polygons,
+        volumes,
+        cells,
+    })
+}
+
+/// Build a built-in §3 scene by name.
+pub fn build_volumes(name: &str, settings: &Settings) -> Result<VolumeScene, Error> {
+    match name {
+        "forest" => forest(settings),
+        "overlap" => overlap(settings),
+        _ if SCENES.contains(&name) => Err(Error::Degenerate(format!(
+            "scene '{name}' is not drawn by §3 volumes"
+        ))),
+        _ => Err(Error::UnknownScene(name.to_string())),
+    }
 }

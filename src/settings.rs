@@ -15,7 +15,7 @@ use alloc::vec::Vec;
 /// Largest image or SZ-buffer side accepted (see [`crate::gl::MAX_VIEWPORT_SIDE`]).
 pub const MAX_SIDE: u32 = crate::gl::MAX_VIEWPORT_SIDE;
 /// Most trees a scene's `trees` setting may ask for.
-pub const MAX_TREES: u32 = 1000;
+pub const MAX_TREES: u32 = 10_000;
 
 /// The settings of one render.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,7 +32,7 @@ pub struct Settings {
     pub sun_azimuth_deg: f32,
     /// Sun elevation in degrees above the horizon (`sun-elevation`, (0, 90]).
     pub sun_elevation_deg: f32,
-    /// Trees in scenes that plant several (`trees`, 1..=1000).
+    /// Trees in scenes that plant several (`trees`, 1..=10000).
     pub trees: u32,
     /// Level of detail of every tree (`leaf-density`, `stem-levels`, `stem-sides`, `stem-segments`).
     pub detail: Detail,
@@ -48,10 +48,16 @@ pub struct Settings {
     pub needles: u32,
     /// §2: accelerate rays with the BSP (`bsp`, `on` or `off`).
     pub bsp: bool,
+    /// §3: finest volume voxels per edge (`volume-resolution`, a power of two in 2..=256).
+    pub volume_resolution: u32,
+    /// §3: added to the level chosen from the footprint (`level-bias`, [-8, 8]).
+    pub level_bias: f32,
+    /// §3: light-cache points per box edge (`light-grid`, 1..=32).
+    pub light_grid: u32,
 }
 
 /// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 17] = [
+pub const KEYS: [&str; 20] = [
     "width",
     "height",
     "seed",
@@ -69,6 +75,9 @@ pub const KEYS: [&str; 17] = [
     "texel-resolution",
     "needles",
     "bsp",
+    "volume-resolution",
+    "level-bias",
+    "light-grid",
 ];
 
 impl Default for Settings {
@@ -88,6 +97,9 @@ impl Default for Settings {
             texel_resolution: 16,
             needles: 40,
             bsp: true,
+            volume_resolution: 32,
+            level_bias: 0.0,
+            light_grid: 6,
         }
     }
 }
@@ -203,6 +215,21 @@ impl Settings {
                 }
             }
             "texel-resolution" => self.texel_resolution = parse_int(key, value, 1, 128)?,
+            "volume-resolution" => {
+                let v = parse_int(key, value, 2, 256)?;
+                if !v.is_power_of_two() {
+                    return Err(bad(key, value, "must be a power of two"));
+                }
+                self.volume_resolution = v;
+            }
+            "level-bias" => {
+                let v = parse_finite(key, value)?;
+                if !(-8.0..=8.0).contains(&v) {
+                    return Err(bad(key, value, "must be in -8..=8"));
+                }
+                self.level_bias = v;
+            }
+            "light-grid" => self.light_grid = parse_int(key, value, 1, 32)?,
             "needles" => self.needles = parse_int(key, value, 0, 1000)?,
             "bsp" => {
                 self.bsp = match value {
@@ -236,6 +263,9 @@ impl Settings {
             ("texel-resolution", self.texel_resolution.to_string()),
             ("needles", self.needles.to_string()),
             ("bsp", String::from(if self.bsp { "on" } else { "off" })),
+            ("volume-resolution", self.volume_resolution.to_string()),
+            ("level-bias", format!("{}", self.level_bias)),
+            ("light-grid", self.light_grid.to_string()),
         ]
     }
 }

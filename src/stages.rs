@@ -388,3 +388,84 @@ pub fn render_section2(
     }
     Ok(out)
 }
+
+/// Every stage of a §3 render, in order.
+pub const SECTION3_STAGES: [&str; 6] = [
+    "terrain",
+    "box-count",
+    "sample-count",
+    "opacity",
+    "level",
+    "final",
+];
+
+/// Render a §3 scene (V1) and return its stages in [`SECTION3_STAGES`] order.
+/// Views: counts scaled so 32 is white, level so the coarsest is white.
+pub fn render_section3(
+    scene: &crate::section3::VolumeScene,
+    settings: &Settings,
+    progress: &mut dyn FnMut(&'static str),
+) -> Result<Vec<Stage>, Error> {
+    let vs = crate::section3::VolumeSettings {
+        step: settings.step,
+        level_bias: settings.level_bias,
+        light_grid: settings.light_grid,
+    };
+    let (w, h) = (settings.width, settings.height);
+    // The render makes every stage at once; its time is reported on the first.
+    let px = crate::section3::render(scene, w, h, vs)?;
+    let max_level = scene
+        .volumes
+        .iter()
+        .map(|v| v.levels.len())
+        .max()
+        .unwrap_or(1)
+        .max(2) as f32
+        - 1.0;
+    let v3 = |f: &dyn Fn(&crate::section3::VolumePixel) -> glam::Vec3| -> Vec<f32> {
+        px.iter()
+            .flat_map(|p| {
+                let c = f(p);
+                [c.x, c.y, c.z]
+            })
+            .collect()
+    };
+    let mut out = Vec::with_capacity(6);
+    out.push(rgb_stage("terrain", w, h, v3(&|p| p.terrain)));
+    progress("terrain");
+    out.push(scalar_stage(
+        "box-count",
+        w,
+        h,
+        px.iter().map(|p| p.boxes as f32).collect(),
+        |x| x / 32.0,
+    ));
+    progress("box-count");
+    out.push(scalar_stage(
+        "sample-count",
+        w,
+        h,
+        px.iter().map(|p| p.samples as f32).collect(),
+        |x| x / 32.0,
+    ));
+    progress("sample-count");
+    out.push(scalar_stage(
+        "opacity",
+        w,
+        h,
+        px.iter().map(|p| p.opacity).collect(),
+        |x| x,
+    ));
+    progress("opacity");
+    out.push(scalar_stage(
+        "level",
+        w,
+        h,
+        px.iter().map(|p| p.level).collect(),
+        |x| x / max_level,
+    ));
+    progress("level");
+    out.push(rgb_stage("final", w, h, v3(&|p| p.color)));
+    progress("final");
+    Ok(out)
+}

@@ -120,3 +120,21 @@ fn texel_renders_give_identical_digests() {
     };
     assert_eq!(d(), d());
 }
+
+/// §3 renders are deterministic too.
+#[test]
+fn volume_renders_give_identical_digests() {
+    let mut s = scenes::default_settings("forest").unwrap();
+    s.apply("width", "40").unwrap();
+    s.apply("height", "30").unwrap();
+    s.apply("trees", "60").unwrap();
+    let d = || -> Vec<u64> {
+        let scene = scenes::build_volumes("forest", &s).unwrap();
+        sylva::stages::render_section3(&scene, &s, &mut |_| {})
+            .unwrap()
+            .iter()
+            .map(|st| st.digest())
+            .collect()
+    };
+    assert_eq!(d(), d());
+}

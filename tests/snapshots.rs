@@ -115,3 +115,35 @@ fn pine_every_stage() {
 fn needle_bundle_every_stage() {
     snapshot_texel_scene("needle-bundle", "80", "60");
 }
+
+fn snapshot_volume_scene(name: &str, w: &str, h: &str) {
+    let mut s = scenes::default_settings(name).unwrap();
+    s.apply("width", w).unwrap();
+    s.apply("height", h).unwrap();
+    let scene = scenes::build_volumes(name, &s).unwrap();
+    let stages = sylva::stages::render_section3(&scene, &s, &mut |_| {}).unwrap();
+    assert_eq!(
+        stages.iter().map(|st| st.name).collect::<Vec<_>>(),
+        sylva::stages::SECTION3_STAGES
+    );
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.set_omit_expression(true);
+    settings.bind(|| {
+        for st in &stages {
+            insta::assert_snapshot!(format!("{name}-{}", st.name), summary(st));
+            insta::assert_binary_snapshot!(&format!("{name}-{}-view.png", st.name), png(st));
+        }
+    });
+}
+
+#[test]
+fn forest_every_stage() {
+    snapshot_volume_scene("forest", "96", "72");
+}
+
+#[test]
+fn overlap_every_stage() {
+    snapshot_volume_scene("overlap", "80", "60");
+}

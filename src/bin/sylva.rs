@@ -7,7 +7,7 @@ use sylva::output::{write_export, write_render, RunInfo};
 use sylva::scenes::Technique;
 use sylva::scenes::{self, SCENES};
 use sylva::settings::Settings;
-use sylva::stages::{render_section1, render_section2, Stage};
+use sylva::stages::{render_section1, render_section2, render_section3, Stage};
 use sylva::Error;
 
 const USAGE: &str = "usage:
@@ -130,6 +130,13 @@ fn render_scene(
             let build = t0.elapsed().as_secs_f64();
             let stages = render_section2(&scene, settings, progress)?;
             let boxes = scene.boxes.len();
+            (scene.polygons, stages, boxes, build)
+        }
+        Technique::Volumes => {
+            let scene = scenes::build_volumes(name, settings)?;
+            let build = t0.elapsed().as_secs_f64();
+            let stages = render_section3(&scene, settings, progress)?;
+            let boxes = scene.cells.len();
             (scene.polygons, stages, boxes, build)
         }
     })
