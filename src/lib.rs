@@ -40,6 +40,7 @@ extern crate std;
 pub mod bsp;
 pub mod error;
 pub mod gl;
+pub mod landscape;
 pub mod lighting;
 pub mod math;
 #[cfg(feature = "std")]

@@ -101,11 +101,23 @@ pub fn stage_files(stage: &Stage) -> (String, String) {
     let view = format!("{}.png", stage.name);
     let data = match &stage.data {
         StageData::F32 { .. } => format!("{}.pfm", stage.name),
-        StageData::U8 { channels: 1, .. } => view.clone(),
-        StageData::U8 { data, .. } if *data == stage.view => view.clone(),
+        _ if view_is_data(stage) => view.clone(),
         StageData::U8 { .. } => format!("{}.ids.png", stage.name),
     };
     (view, data)
+}
+
+/// True when a u8 stage's view shows its data exactly (RGB data, or one
+/// channel shown as grey), so one PNG serves as both.
+pub fn view_is_data(stage: &Stage) -> bool {
+    match &stage.data {
+        StageData::U8 { channels: 3, data } => *data == stage.view,
+        StageData::U8 { channels: 1, data } => data
+            .iter()
+            .enumerate()
+            .all(|(i, v)| stage.view[3 * i..3 * i + 3] == [*v, *v, *v]),
+        _ => false,
+    }
 }
 
 /// Write one stage's files into `dir`.
@@ -115,7 +127,7 @@ pub fn write_stage(dir: &Path, stage: &Stage) -> Result<(), Error> {
         StageData::U8 {
             channels: 1,
             data: d,
-        } => png(&dir.join(&view), stage.width, stage.height, 1, d)?,
+        } if view_is_data(stage) => png(&dir.join(&view), stage.width, stage.height, 1, d)?,
         _ => png(&dir.join(&view), stage.width, stage.height, 3, &stage.view)?,
     }
     if data != view {
@@ -189,14 +201,17 @@ fn trees_json(s: &mut String, scene: &Scene) {
     for (i, t) in scene.trees.iter().enumerate() {
         let _ = write!(
             s,
-            "{}\n    {{\"species\": {}, \"position\": {}, \"stems\": {}, \"leaves\": {}, \"first_triangle\": {}, \"triangles\": {}}}",
+            "{}\n    {{\"species\": {}, \"position\": {}, \"stems\": {}, \"leaves\": {}, \"first_triangle\": {}, \"triangles\": {}, \"technique\": {}, \"screen_fraction\": {}, \"distance\": {}}}",
             if i == 0 { "" } else { "," },
             json_string(&t.species),
             vec3_json(t.position),
             t.stems,
             t.leaves,
             t.first_triangle,
-            t.triangles
+            t.triangles,
+            json_string(&t.technique),
+            t.screen_fraction,
+            t.distance
         );
     }
     s.push_str(if scene.trees.is_empty() {

@@ -216,6 +216,13 @@ pub struct TreeInfo {
     pub first_triangle: usize,
     /// Its triangle count.
     pub triangles: usize,
+    /// The technique that draws it (`polygons` §1, `texels` §2, `volumes` §3).
+    pub technique: String,
+    /// Height of its bounding box on screen as a fraction of the image height
+    /// (what the classification keys on; 0 where a scene does not classify).
+    pub screen_fraction: f32,
+    /// Distance from the eye to its base, metres.
+    pub distance: f32,
 }
 
 /// A scene ready to render.

@@ -22,7 +22,7 @@ use core::f32::consts::PI;
 use glam::{Vec2, Vec3, Vec4};
 
 /// Names of the built-in scenes, in the order `sylva scenes` prints them.
-pub const SCENES: [&str; 8] = [
+pub const SCENES: [&str; 9] = [
     "broadleaf",
     "poplars-sunset",
     "willow-sunshine",
@@ -31,6 +31,7 @@ pub const SCENES: [&str; 8] = [
     "needle-bundle",
     "forest",
     "overlap",
+    "landscape",
 ];
 
 /// The technique a built-in scene is drawn with.
@@ -42,6 +43,20 @@ pub enum Technique {
     Texels,
     /// §3: volumetric textures in texcells over a terrain, V1 compositing.
     Volumes,
+    /// All three at once, each tree classified (§4).
+    Landscape,
+}
+
+impl Technique {
+    /// Its name in manifests.
+    pub fn name(self) -> &'static str {
+        match self {
+            Technique::Polygons => "polygons",
+            Technique::Texels => "texels",
+            Technique::Volumes => "volumes",
+            Technique::Landscape => "landscape",
+        }
+    }
 }
 
 /// The technique of a built-in scene.
@@ -52,6 +67,7 @@ pub fn technique(name: &str) -> Result<Technique, Error> {
         }
         "pine" | "needle-bundle" => Ok(Technique::Texels),
         "forest" | "overlap" => Ok(Technique::Volumes),
+        "landscape" => Ok(Technique::Landscape),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
 }
@@ -89,6 +105,12 @@ pub fn default_settings(name: &str) -> Result<Settings, Error> {
             s.sun_azimuth_deg = -40.0;
             s.sun_elevation_deg = 35.0;
         }
+        "landscape" => {
+            s.width = 1024;
+            s.height = 768;
+            s.sun_azimuth_deg = -35.0;
+            s.sun_elevation_deg = 50.0;
+        }
         "overlap" => {
             s.width = 160;
             s.height = 120;
@@ -114,9 +136,9 @@ pub fn build(name: &str, settings: &Settings) -> Result<Scene, Error> {
         "poplars-sunset" => poplars_sunset(settings),
         "willow-sunshine" => willow_sunshine(settings),
         "broadleaf-1m" => broadleaf_1m(settings),
-        "pine" | "needle-bundle" | "forest" | "overlap" => Err(Error::Degenerate(format!(
-            "scene '{name}' is not drawn by §1 polygons"
-        ))),
+        "pine" | "needle-bundle" | "forest" | "overlap" | "landscape" => Err(Error::Degenerate(
+            format!("scene '{name}' is not drawn by §1 polygons"),
+        )),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
 }
@@ -218,6 +240,9 @@ pub fn pine(s: &Settings) -> Result<TexelScene, Error> {
             leaves: 0,
             first_triangle: first,
             triangles: b.mesh.triangles.len() - first,
+            technique: String::from("texels"),
+            screen_fraction: 0.0,
+            distance: 0.0,
         });
     }
     let camera = Camera {
@@ -497,6 +522,9 @@ impl Builder {
             leaves: stats.leaves,
             first_triangle: first,
             triangles: self.mesh.triangles.len() - first,
+            technique: String::from("polygons"),
+            screen_fraction: 0.0,
+            distance: 0.0,
         });
         Ok(())
     }
@@ -777,4 +805,273 @@ pub fn build_volumes(name: &str, settings: &Settings) -> Result<VolumeScene, Err
         ))),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
+}
+
+/// Grass as a species of its own: blades are thin cylinders in a texel box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grass {
+    /// Blades per box.
+    pub blades: u32,
+    /// Box height (metres); blades reach 60–95 % of it.
+    pub height: f32,
+    /// Box side (metres).
+    pub side: f32,
+    /// Largest tilt of a blade from the vertical, degrees.
+    pub tilt_deg: f32,
+    /// Blade radius, reference units.
+    pub radius: f32,
+    /// Blade colour (linear RGB).
+    pub color: [f32; 3],
+}
+
+/// The meadow grass of `landscape`.
+pub const MEADOW: Grass = Grass {
+    blades: 90,
+    height: 0.5,
+    side: 1.0,
+    tilt_deg: 25.0,
+    radius: 0.02,
+    color: [0.36, 0.60, 0.20],
+};
+
+/// A grass texel: blades from the box floor (w = 0, the box's up axis) at
+/// random (u, v), tilted up to `tilt_deg` toward a random azimuth.
+pub fn grass_texel(n: u32, g: &Grass, rng: &mut Pcg32) -> TexelGrid {
+    use crate::section2::{rasterize_needles, Needle};
+    let blades: Vec<Needle> = (0..g.blades)
+        .map(|_| {
+            let a = Vec3::new(rng.range(0.05, 0.95), rng.range(0.05, 0.95), 0.0);
+            let tilt = math::radians(rng.range(0.0, g.tilt_deg));
+            let phi = rng.range(0.0, 2.0 * PI);
+            let len = rng.range(0.6, 0.95);
+            let dir = Vec3::new(
+                math::sin(tilt) * math::cos(phi),
+                math::sin(tilt) * math::sin(phi),
+                math::cos(tilt),
+            );
+            Needle {
+                a,
+                b: (a + dir * len).clamp(Vec3::ZERO, Vec3::ONE),
+                radius: g.radius,
+                kd: rng.range(0.7, 1.0),
+                ks: rng.range(0.05, 0.15),
+            }
+        })
+        .collect();
+    rasterize_needles(n, &blades, g.color, 8.0)
+}
+
+/// A grass box standing on the ground at `(x0, y, z0)`: u along +z, v along
+/// +x, w up (a right-handed reference box).
+pub fn grass_box(x0: f32, y: f32, z0: f32, g: &Grass, grid: usize) -> TexelBox {
+    let mut corners = [Vec3::ZERO; 8];
+    for (i, c) in corners.iter_mut().enumerate() {
+        let (u, v, w) = ((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32);
+        *c = Vec3::new(x0 + v * g.side, y + w * g.height, z0 + u * g.side);
+    }
+    TexelBox { corners, grid }
+}
+
+/// The ground of `landscape`: flat near the eye, rising into `forest`'s
+/// hills beyond z = −60 (full height from z = −160).
+pub fn landscape_height(x: f32, z: f32) -> f32 {
+    let t = ((-60.0 - z) / 100.0).clamp(0.0, 1.0);
+    let ramp = t * t * (3.0 - 2.0 * t);
+    1.6 * ramp * forest_height(x, z)
+}
+
+/// `landscape` (§4): near broadleaf trees, near conifers, a far forest on
+/// hills, grass near the eye, sky. Every tree is classified by its box's
+/// screen height (`far-fraction`); the box is its species' volume box,
+/// scaled, at its place.
+pub fn landscape(s: &Settings) -> Result<crate::landscape::Landscape, Error> {
+    landscape_subset(s, None, true)
+}
+
+/// `landscape` with only the trees whose indices are in `keep` (all when
+/// `None`) and with or without its grass: for the tests that render a tree
+/// alone. Every tree keeps its own stream and place.
+pub fn landscape_subset(
+    s: &Settings,
+    keep: Option<&[usize]>,
+    with_grass: bool,
+) -> Result<crate::landscape::Landscape, Error> {
+    use crate::landscape::{class, classify, screen_fraction, Landscape};
+    let camera = Camera {
+        eye: Vec3::new(0.0, 5.0, 42.0),
+        target: Vec3::new(0.0, 4.0, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 45.0,
+        near: 0.2,
+        far: 1000.0,
+    };
+    let aspect = s.width as f32 / s.height as f32;
+    let mut b = Builder::new(s.seed, 1.0);
+    b.mesh = Mesh::default();
+    terrain_mesh(&mut b.mesh, 320.0, 80, &landscape_height, 0);
+    let species = ["quaking-aspen", "lombardy-poplar", "small-pine"];
+    let volumes = species
+        .iter()
+        .map(|sp| species_volume(sp, s, s.volume_resolution))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Candidates: five near trees, then the far forest's rows.
+    let mut spots: Vec<(usize, f32, f32)> = alloc::vec![
+        (0, -10.0, -4.0),
+        (0, 12.0, -12.0),
+        (2, 4.0, 12.0),
+        (2, -6.0, 18.0),
+        (1, -24.0, -26.0)
+    ];
+    let mut place = Pcg32::new(s.seed, 3);
+    for r in 0..7 {
+        for c in 0..26 {
+            let x = -150.0 + c as f32 * 12.0 + place.range(-4.0, 4.0);
+            let z = -150.0 - r as f32 * 12.0 + place.range(-4.0, 4.0);
+            let pick = place.next_f32();
+            spots.push((
+                if pick < 0.45 {
+                    0
+                } else if pick < 0.7 {
+                    1
+                } else {
+                    2
+                },
+                x,
+                z,
+            ));
+        }
+    }
+    let mut cells = Vec::new();
+    let mut boxes = Vec::new();
+    let mut texel_grids = bundle_grids(s, Species::preset("small-pine")?.leaf_color);
+    let mut triangle_classes = Vec::new();
+    for (i, &(v, x, z)) in spots.iter().enumerate() {
+        if keep.is_some_and(|k| !k.contains(&i)) {
+            continue;
+        }
+        let sp = Species::preset(species[v])?;
+        let mut rng = Pcg32::new(s.seed, TREE_STREAM + i as u64);
+        let yaw = rng.range(0.0, 2.0 * PI);
+        let scale = rng.range(0.8, 1.2);
+        let base = Vec3::new(x, landscape_height(x, z), z);
+        let size = volumes[v].size * scale;
+        let (lo, hi) = (
+            base - Vec3::new(size.x * 0.5, 0.0, size.z * 0.5),
+            base + Vec3::new(size.x * 0.5, size.y, size.z * 0.5),
+        );
+        let fraction = screen_fraction(lo, hi, &camera, aspect);
+        let tech = classify(sp.class, fraction, s.far_fraction);
+        let first = b.mesh.triangles.len();
+        let mut stems = 0;
+        let mut leaves = 0;
+        match tech {
+            Technique::Polygons | Technique::Texels => {
+                let (bark, leaf) = b.surfaces_for(&sp);
+                let detail = if tech == Technique::Texels {
+                    weber_penn::Detail {
+                        leaf_density: 0.0,
+                        ..s.detail
+                    }
+                } else {
+                    s.detail
+                };
+                let tree = weber_penn::grow(&sp, detail, &mut rng, base, yaw)?;
+                stems = tree.stems.len();
+                leaves = tree.leaves.len();
+                if tech == Technique::Polygons {
+                    weber_penn::mesh_tree(&tree, &detail, &mut b.mesh, bark, leaf);
+                    triangle_classes.push((
+                        first,
+                        b.mesh.triangles.len() - first,
+                        class::BROADLEAF,
+                    ));
+                } else {
+                    weber_penn::mesh_stems(&tree, &detail, &mut b.mesh, bark, 2);
+                    triangle_classes.push((first, b.mesh.triangles.len() - first, class::CONIFER));
+                    for (k, st) in tree.stems.iter().filter(|st| st.level == 2).enumerate() {
+                        let (a, e) = (st.points[0], st.points[st.points.len() - 1]);
+                        boxes.push(twig_box(
+                            a,
+                            e,
+                            0.15,
+                            k as f32 * 2.399_963,
+                            k % BUNDLE_VARIANTS as usize,
+                        ));
+                    }
+                }
+            }
+            _ => {
+                let e = 0.5;
+                let slope = Vec2::new(
+                    (landscape_height(x + e, z) - landscape_height(x - e, z)) / (2.0 * e),
+                    (landscape_height(x, z + e) - landscape_height(x, z - e)) / (2.0 * e),
+                );
+                cells.push(Texcell::new(v, base, size, yaw, slope));
+            }
+        }
+        b.trees.push(TreeInfo {
+            species: sp.name.clone(),
+            position: base,
+            stems,
+            leaves,
+            first_triangle: first,
+            triangles: b.mesh.triangles.len() - first,
+            technique: String::from(tech.name()),
+            screen_fraction: fraction,
+            distance: (base - camera.eye).length(),
+        });
+    }
+    // Grass: 1 m texel boxes over the ground in front of the eye.
+    let grass_first_box = boxes.len();
+    let g0 = texel_grids.len();
+    for k in 0..BUNDLE_VARIANTS {
+        texel_grids.push(grass_texel(
+            s.texel_resolution,
+            &MEADOW,
+            &mut Pcg32::new(s.seed, TEXTURE_STREAM + 200 + k),
+        ));
+    }
+    let mut gi = 0;
+    for zi in 0..if with_grass { 8 } else { 0 } {
+        for xi in 0..16 {
+            let (x0, z0) = (-8.0 + xi as f32, 26.0 + zi as f32);
+            boxes.push(grass_box(
+                x0,
+                landscape_height(x0, z0),
+                z0,
+                &MEADOW,
+                g0 + gi % BUNDLE_VARIANTS as usize,
+            ));
+            gi += 1;
+        }
+    }
+    let light = daylight(s);
+    let sky = Vec3::new(0.62, 0.75, 0.9);
+    let polygons = b.finish("landscape", camera, light, sky);
+    let empty = |name: &str| Scene {
+        name: name.to_string(),
+        mesh: Mesh::default(),
+        surfaces: Vec::new(),
+        textures: Vec::new(),
+        camera,
+        light,
+        sky,
+        trees: Vec::new(),
+    };
+    Ok(Landscape {
+        polygons,
+        texels: TexelScene {
+            polygons: empty("landscape-texels"),
+            grids: texel_grids,
+            boxes,
+        },
+        grass_first_box,
+        volumes: VolumeScene {
+            polygons: empty("landscape-volumes"),
+            volumes,
+            cells,
+        },
+        sz_bounds: (Vec3::new(-45.0, -1.0, -60.0), Vec3::new(45.0, 30.0, 45.0)),
+        triangle_classes,
+    })
 }

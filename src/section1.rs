@@ -82,15 +82,7 @@ fn id_pixmap(width: u32, height: u32) -> Pixmap {
 /// so every polygon lands inside the buffer; window depth `z_w = (p·d − min)/(max − min)` is the distance
 /// along the light from the nearest vertex's plane, scaled to `[0, 1]` (A2).
 pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
-    let d = -scene.light.to_light;
-    let up = if math::abs(d.y) > LIGHT_UP_SWITCH {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
-    let r = d.cross(up).normalize();
-    let u = r.cross(d);
-    let axes = [r, u, d];
+    let axes = light_axes(scene.light.to_light);
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
     // Bounds of the vertices that triangles use, in triangle order.
@@ -108,6 +100,46 @@ pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
         lo = [0.0; 3];
         hi = [0.0; 3];
     }
+    light_clip_from_extents(axes, lo, hi)
+}
+
+/// The light's basis `[r, u, d]` (A3).
+fn light_axes(to_light: Vec3) -> [Vec3; 3] {
+    let d = -to_light;
+    let up = if math::abs(d.y) > LIGHT_UP_SWITCH {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    let r = d.cross(up).normalize();
+    let u = r.cross(d);
+    [r, u, d]
+}
+
+/// The SZ-buffer's parallel projection fitted to the 8 corners of the world
+/// box `lo..hi` instead of the scene's vertices (the landscape fits it to its
+/// near part); points outside the fitted extent fall under C3.
+pub fn light_clip_from_bounds(to_light: Vec3, lo: Vec3, hi: Vec3) -> Mat4 {
+    let axes = light_axes(to_light);
+    let mut a = [f32::INFINITY; 3];
+    let mut b = [f32::NEG_INFINITY; 3];
+    for c in 0..8 {
+        let p = Vec3::new(
+            if c & 1 == 0 { lo.x } else { hi.x },
+            if c & 2 == 0 { lo.y } else { hi.y },
+            if c & 4 == 0 { lo.z } else { hi.z },
+        );
+        for k in 0..3 {
+            let v = axes[k].dot(p);
+            a[k] = a[k].min(v);
+            b[k] = b[k].max(v);
+        }
+    }
+    light_clip_from_extents(axes, a, b)
+}
+
+/// The orthographic clip transform of extents `lo..hi` along the light axes.
+fn light_clip_from_extents(axes: [Vec3; 3], mut lo: [f32; 3], mut hi: [f32; 3]) -> Mat4 {
     for k in 0..3 {
         if hi[k] - lo[k] <= 0.0 {
             let mid = 0.5 * (lo[k] + hi[k]);
@@ -286,11 +318,20 @@ pub fn s1_sz_buffer(scene: &Scene, size: u32) -> Result<SzBuffer, Error> {
 
 /// S1 for a scene already validated.
 pub(crate) fn sz_pass(scene: &Scene, size: u32, ws: &mut Workspace) -> Result<SzBuffer, Error> {
+    sz_pass_with(scene, size, ws, light_clip_from_world(scene))
+}
+
+/// S1 with a given light transform (for example [`light_clip_from_bounds`]).
+pub(crate) fn sz_pass_with(
+    scene: &Scene,
+    size: u32,
+    ws: &mut Workspace,
+    clip_from_world: Mat4,
+) -> Result<SzBuffer, Error> {
     let vp = Viewport {
         width: size,
         height: size,
     };
-    let clip_from_world = light_clip_from_world(scene);
     let mut ids = id_pixmap(size, size);
     let colors: Vec<[u8; 3]> = (0..scene.mesh.triangles.len())
         .map(idcolor_from_index)

@@ -535,14 +535,14 @@ pub struct RaySums {
     pub rho_sum: f32,
 }
 
-struct Ctx<'a> {
+pub(crate) struct Ctx<'a> {
     scene: &'a TexelScene,
     accel: Accel,
     ms: MarchSettings,
     to_light: Vec3,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
     /// Nearest opaque triangle along a ray: `(t, index, u, v)`, smallest `(t, index)`.
     fn nearest_triangle(&self, o: Vec3, d: Vec3) -> Option<(f32, usize, f32, f32)> {
         let m = &self.scene.polygons.mesh;
@@ -585,6 +585,15 @@ impl Ctx<'_> {
     }
 
     /// Texel boxes whose bounds the segment `[0, tmax]` crosses, by index, with their `[t0, t1]`.
+    pub(crate) fn new(scene: &'a TexelScene, ms: MarchSettings) -> Ctx<'a> {
+        Ctx {
+            scene,
+            accel: Accel::new(scene, ms.bsp),
+            ms,
+            to_light: scene.polygons.light.to_light,
+        }
+    }
+
     fn boxes_on(&self, o: Vec3, d: Vec3, tmax: f32) -> Vec<(usize, f32, f32)> {
         let inv_d = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
         let mut found: Vec<usize> = Vec::new();
@@ -618,7 +627,7 @@ impl Ctx<'_> {
     /// Optical depth `γ Σ ρ Δs_l` along the light ray from `p` (A10): through
     /// the rest of its own box `own` (from p) and through every other box it
     /// crosses (whole segments), samples at the segment midpoints (A11).
-    fn light_optical_depth(&self, p: Vec3, own: Option<usize>) -> f32 {
+    pub(crate) fn light_optical_depth(&self, p: Vec3, own: Option<usize>) -> f32 {
         let l = self.to_light;
         let mut sum = 0.0;
         for (b, t0, t1) in self.boxes_on(p, l, f32::INFINITY) {
@@ -646,6 +655,63 @@ impl Ctx<'_> {
             return 0.0;
         }
         math::exp(-self.light_optical_depth(p, own))
+    }
+}
+
+impl Ctx<'_> {
+    /// Every needle sample on the segment `o + t·d`, `t ∈ [0, tmax]`, as a V1
+    /// sample (§2's weight `T_before·(1 − e^{−γρΔs})` is α-compositing with
+    /// `α = 1 − e^{−γρΔs}`), its colour E3 + E4 + E6 with the light fraction
+    /// `light(p, box)`; box `b` becomes source `first_source + b`.
+    pub(crate) fn samples(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        tmax: f32,
+        first_source: u32,
+        light: &dyn Fn(Vec3, usize) -> f32,
+        out: &mut Vec<crate::section3::Sample>,
+    ) {
+        let scene = self.scene;
+        let l = &scene.polygons.light;
+        let i0 = Vec3::new(l.diffuse.x, l.diffuse.y, l.diffuse.z);
+        let ia = Vec3::new(
+            l.scene_ambient.x + l.ambient.x,
+            l.scene_ambient.y + l.ambient.y,
+            l.scene_ambient.z + l.ambient.z,
+        );
+        for (b, t0, t1) in self.boxes_on(o, d, tmax) {
+            let ds = self.ms.step * self.accel.box_edge[b];
+            let grid = &scene.grids[scene.boxes[b].grid];
+            let c = Vec3::from(grid.color);
+            let mut k = 0u32;
+            loop {
+                let t = t0 + (k as f32 + 0.5) * ds;
+                if t >= t1 {
+                    break;
+                }
+                let p = o + d * t;
+                if let Some((v, ijk)) = self.sample(b, p) {
+                    if v.rho > 0.0 {
+                        let alpha = 1.0 - math::exp(-self.ms.gamma * v.rho * ds);
+                        let tan = t1_tangent(&scene.boxes[b], grid.centre(ijk), v.t);
+                        let frac = light(p, b);
+                        let psi_d = e3_diffuse(v.kd, tan, self.to_light);
+                        let psi_s = e4_specular(v.ks, tan, self.to_light, d, grid.shininess);
+                        let color = i0 * c * (frac * psi_d) + i0 * (frac * psi_s) + ia * c * v.ka;
+                        out.push(crate::section3::Sample {
+                            t,
+                            cell: first_source + b as u32,
+                            k,
+                            alpha,
+                            color,
+                            level: 0,
+                        });
+                    }
+                }
+                k += 1;
+            }
+        }
     }
 }
 

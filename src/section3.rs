@@ -365,7 +365,7 @@ pub fn composite_box_by_box(samples: &[Sample]) -> (Vec3, f32) {
     (c, t)
 }
 
-struct Ctx<'a> {
+pub(crate) struct Ctx<'a> {
     scene: &'a VolumeScene,
     bsp: Bsp,
     n_tris: usize,
@@ -388,7 +388,57 @@ pub fn choose_level(f: f32, v0: f32, bias: f32, levels: usize) -> u32 {
     }
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    /// A context without its light cache (fill it with [`Ctx::fill_light`]).
+    pub(crate) fn new(scene: &'a VolumeScene, vs: VolumeSettings, pixel_angle: f32) -> Ctx<'a> {
+        let m = &scene.polygons.mesh;
+        let mut boxes: Vec<Aabb> = m
+            .triangles
+            .iter()
+            .map(|t| {
+                Aabb::of(&[
+                    m.positions[t.v[0] as usize],
+                    m.positions[t.v[1] as usize],
+                    m.positions[t.v[2] as usize],
+                ])
+            })
+            .collect();
+        boxes.extend(scene.cells.iter().map(|c| c.aabb()));
+        Ctx {
+            scene,
+            bsp: Bsp::build(&boxes),
+            n_tris: m.triangles.len(),
+            vs,
+            to_light: scene.polygons.light.to_light,
+            pixel_angle,
+            light: Vec::new(),
+        }
+    }
+
+    /// Fill every cell's light cache with `f` at its `g³` points `(i + ½)/g`.
+    pub(crate) fn fill_light(&mut self, f: &dyn Fn(Vec3) -> f32) {
+        let g = self.vs.light_grid;
+        let light = self
+            .scene
+            .cells
+            .iter()
+            .map(|cell| {
+                let mut v = Vec::with_capacity((g * g * g) as usize);
+                for z in 0..g {
+                    for y in 0..g {
+                        for x in 0..g {
+                            let q = (Vec3::new(x as f32, y as f32, z as f32) + Vec3::splat(0.5))
+                                / g as f32;
+                            v.push(f(cell.origin + cell.axes * q));
+                        }
+                    }
+                }
+                v
+            })
+            .collect();
+        self.light = light;
+    }
+
     fn voxel_edge(&self, cell: &Texcell, level: u32) -> f32 {
         let v = &self.scene.volumes[cell.volume];
         let n = v.levels[level as usize].n as f32;
@@ -445,7 +495,7 @@ impl Ctx<'_> {
 
     /// Transmittance toward the sun from `p` through every box (at level
     /// `level`, step one voxel edge) and 0 if the terrain is in the way.
-    fn sun_transmittance(&self, p: Vec3, level: u32) -> f32 {
+    pub(crate) fn sun_transmittance(&self, p: Vec3, level: u32) -> f32 {
         let l = self.to_light;
         if self.terrain_hit(p, l).is_some() {
             return 0.0;
@@ -523,7 +573,7 @@ pub struct VolumePixel {
 }
 
 /// Gather the V1 samples of an eye ray (unsorted, in box order).
-fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sample>) -> u32 {
+pub(crate) fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sample>) -> u32 {
     let light = &ctx.scene.polygons.light;
     let sun = Vec3::new(light.diffuse.x, light.diffuse.y, light.diffuse.z);
     let amb = Vec3::new(
@@ -616,49 +666,12 @@ pub fn render_with(
         )));
     }
     let m = &scene.polygons.mesh;
-    let mut boxes: Vec<Aabb> = m
-        .triangles
-        .iter()
-        .map(|t| {
-            Aabb::of(&[
-                m.positions[t.v[0] as usize],
-                m.positions[t.v[1] as usize],
-                m.positions[t.v[2] as usize],
-            ])
-        })
-        .collect();
-    boxes.extend(scene.cells.iter().map(|c| c.aabb()));
     let cam: &Camera = &scene.polygons.camera;
     let half_h = math::tan(math::radians(cam.fovy_deg) * 0.5);
-    let mut ctx = Ctx {
-        scene,
-        bsp: Bsp::build(&boxes),
-        n_tris: m.triangles.len(),
-        vs,
-        to_light: scene.polygons.light.to_light,
-        pixel_angle: 2.0 * half_h / height as f32,
-        light: Vec::new(),
-    };
+    let mut ctx = Ctx::new(scene, vs, 2.0 * half_h / height as f32);
     // The light cache: transmittance toward the sun at g³ points of every box.
-    let g = vs.light_grid;
-    let light: Vec<Vec<f32>> = scene
-        .cells
-        .iter()
-        .map(|cell| {
-            let mut v = Vec::with_capacity((g * g * g) as usize);
-            for z in 0..g {
-                for y in 0..g {
-                    for x in 0..g {
-                        let q =
-                            (Vec3::new(x as f32, y as f32, z as f32) + Vec3::splat(0.5)) / g as f32;
-                        v.push(ctx.sun_transmittance(cell.origin + cell.axes * q, LIGHT_LEVEL));
-                    }
-                }
-            }
-            v
-        })
-        .collect();
-    ctx.light = light;
+    let probe = Ctx::new(scene, vs, 0.0);
+    ctx.fill_light(&|p| probe.sun_transmittance(p, LIGHT_LEVEL));
     let f = (cam.target - cam.eye).normalize();
     let s = f.cross(cam.up).normalize();
     let u = s.cross(f);

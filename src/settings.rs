@@ -54,10 +54,12 @@ pub struct Settings {
     pub level_bias: f32,
     /// §3: light-cache points per box edge (`light-grid`, 1..=32).
     pub light_grid: u32,
+    /// §4: a tree covering less than this fraction of the image height is far (`far-fraction`, (0, 1]).
+    pub far_fraction: f32,
 }
 
 /// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 20] = [
+pub const KEYS: [&str; 21] = [
     "width",
     "height",
     "seed",
@@ -78,6 +80,7 @@ pub const KEYS: [&str; 20] = [
     "volume-resolution",
     "level-bias",
     "light-grid",
+    "far-fraction",
 ];
 
 impl Default for Settings {
@@ -100,6 +103,7 @@ impl Default for Settings {
             volume_resolution: 32,
             level_bias: 0.0,
             light_grid: 6,
+            far_fraction: crate::landscape::DEFAULT_FAR_FRACTION,
         }
     }
 }
@@ -230,6 +234,13 @@ impl Settings {
                 self.level_bias = v;
             }
             "light-grid" => self.light_grid = parse_int(key, value, 1, 32)?,
+            "far-fraction" => {
+                let v = parse_finite(key, value)?;
+                if !(v > 0.0 && v <= 1.0) {
+                    return Err(bad(key, value, "must be in (0, 1]"));
+                }
+                self.far_fraction = v;
+            }
             "needles" => self.needles = parse_int(key, value, 0, 1000)?,
             "bsp" => {
                 self.bsp = match value {
@@ -266,6 +277,7 @@ impl Settings {
             ("volume-resolution", self.volume_resolution.to_string()),
             ("level-bias", format!("{}", self.level_bias)),
             ("light-grid", self.light_grid.to_string()),
+            ("far-fraction", format!("{}", self.far_fraction)),
         ]
     }
 }

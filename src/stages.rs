@@ -469,3 +469,106 @@ pub fn render_section3(
     progress("final");
     Ok(out)
 }
+
+/// Every stage of the landscape, in order.
+pub const LANDSCAPE_STAGES: [&str; 7] = [
+    "classes",
+    "broadleaf-layer",
+    "conifer-layer",
+    "far-layer",
+    "grass-layer",
+    "depth",
+    "final",
+];
+
+/// The view colours of the `classes` stage: sky, terrain, broadleaf (§1),
+/// conifer (§2), far (§3), grass.
+pub const CLASS_COLORS: [[u8; 3]; 6] = [
+    [0, 0, 0],
+    [128, 96, 64],
+    [40, 200, 40],
+    [30, 90, 200],
+    [220, 160, 30],
+    [160, 240, 120],
+];
+
+/// Render the landscape and return its stages in [`LANDSCAPE_STAGES`] order.
+pub fn render_landscape(
+    l: &crate::landscape::Landscape,
+    settings: &Settings,
+    progress: &mut dyn FnMut(&'static str),
+) -> Result<Vec<Stage>, Error> {
+    let ls = crate::landscape::LandscapeSettings {
+        sz_size: settings.sz_size,
+        march: crate::section2::MarchSettings {
+            gamma: settings.gamma,
+            step: settings.step,
+            shadow_step: settings.shadow_step,
+            bsp: settings.bsp,
+        },
+        volume: crate::section3::VolumeSettings {
+            step: settings.step,
+            level_bias: settings.level_bias,
+            light_grid: settings.light_grid,
+        },
+    };
+    let (w, h) = (settings.width, settings.height);
+    // One pass makes every stage; its time is reported on the first.
+    let px = crate::landscape::render(l, w, h, ls)?;
+    let v3 = |f: &dyn Fn(&crate::landscape::LandscapePixel) -> glam::Vec3| -> Vec<f32> {
+        px.iter()
+            .flat_map(|p| {
+                let c = f(p);
+                [c.x, c.y, c.z]
+            })
+            .collect()
+    };
+    let mut out = Vec::with_capacity(7);
+    let classes: Vec<u8> = px.iter().map(|p| p.class).collect();
+    let view = classes
+        .iter()
+        .flat_map(|c| CLASS_COLORS[*c as usize])
+        .collect();
+    out.push(Stage {
+        name: "classes",
+        width: w,
+        height: h,
+        data: StageData::U8 {
+            channels: 1,
+            data: classes,
+        },
+        view,
+    });
+    progress("classes");
+    for (name, f) in [
+        (
+            "broadleaf-layer",
+            &(|p: &crate::landscape::LandscapePixel| p.broadleaf_layer)
+                as &dyn Fn(&crate::landscape::LandscapePixel) -> glam::Vec3,
+        ),
+        ("conifer-layer", &|p: &crate::landscape::LandscapePixel| {
+            p.conifer_layer
+        }),
+        ("far-layer", &|p: &crate::landscape::LandscapePixel| {
+            p.far_layer
+        }),
+        ("grass-layer", &|p: &crate::landscape::LandscapePixel| {
+            p.grass_layer
+        }),
+    ] {
+        out.push(rgb_stage(name, w, h, v3(f)));
+        progress(name);
+    }
+    let far = px.iter().map(|p| p.depth).fold(0.0f32, f32::max).max(1.0);
+    out.push(scalar_stage(
+        "depth",
+        w,
+        h,
+        px.iter().map(|p| p.depth).collect(),
+        |x| if x > 0.0 { 1.0 - x / far } else { 0.0 },
+    ));
+    progress("depth");
+    out.push(rgb_stage("final", w, h, v3(&|p| p.color)));
+    progress("final");
+    Ok(out)
+}

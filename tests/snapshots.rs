@@ -147,3 +147,26 @@ fn forest_every_stage() {
 fn overlap_every_stage() {
     snapshot_volume_scene("overlap", "80", "60");
 }
+
+#[test]
+fn landscape_every_stage() {
+    let mut s = scenes::default_settings("landscape").unwrap();
+    s.apply("width", "128").unwrap();
+    s.apply("height", "96").unwrap();
+    let l = scenes::landscape(&s).unwrap();
+    let stages = sylva::stages::render_landscape(&l, &s, &mut |_| {}).unwrap();
+    assert_eq!(
+        stages.iter().map(|st| st.name).collect::<Vec<_>>(),
+        sylva::stages::LANDSCAPE_STAGES
+    );
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.set_omit_expression(true);
+    settings.bind(|| {
+        for st in &stages {
+            insta::assert_snapshot!(format!("landscape-{}", st.name), summary(st));
+            insta::assert_binary_snapshot!(&format!("landscape-{}-view.png", st.name), png(st));
+        }
+    });
+}

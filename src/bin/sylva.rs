@@ -7,7 +7,7 @@ use sylva::output::{write_export, write_render, RunInfo};
 use sylva::scenes::Technique;
 use sylva::scenes::{self, SCENES};
 use sylva::settings::Settings;
-use sylva::stages::{render_section1, render_section2, render_section3, Stage};
+use sylva::stages::{render_landscape, render_section1, render_section2, render_section3, Stage};
 use sylva::Error;
 
 const USAGE: &str = "usage:
@@ -131,6 +131,13 @@ fn render_scene(
             let stages = render_section2(&scene, settings, progress)?;
             let boxes = scene.boxes.len();
             (scene.polygons, stages, boxes, build)
+        }
+        Technique::Landscape => {
+            let l = scenes::landscape(settings)?;
+            let build = t0.elapsed().as_secs_f64();
+            let stages = render_landscape(&l, settings, progress)?;
+            let boxes = l.texels.boxes.len() + l.volumes.cells.len();
+            (l.polygons, stages, boxes, build)
         }
         Technique::Volumes => {
             let scene = scenes::build_volumes(name, settings)?;

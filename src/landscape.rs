@@ -1,0 +1,255 @@
+//! The paper's conclusion (§4): one landscape drawn by all three techniques
+//! together, each tree by the one its species and distance choose, with
+//! grass as texels.
+//!
+//! Classification ([`classify`]): a tree whose bounding box covers less than
+//! `far-fraction` of the image height is far (§3 volumes); otherwise a
+//! broadleaf is drawn by §1 polygons and a conifer by §2 texels.
+//!
+//! Composition (`spec/decisions.md`, "landscape"): §1 draws the opaque layer
+//! (terrain, broadleaf trees, conifer trunks and branches) with its own
+//! SZ-buffer shadows; every ray-traced part (§2 needle texels, grass texels,
+//! §3 volumes) is sampled along each pixel's ray only up to that layer's
+//! depth; their samples are sorted together by distance (V1 across
+//! techniques) and composited over the layer. Shadows cross techniques: a
+//! ray-traced sample consults the SZ-buffer (polygons shadow it) and the
+//! media toward the sun; a polygon's direct light is scaled by the media's
+//! transmittance toward the sun.
+
+use crate::error::Error;
+use crate::gl::Viewport;
+use crate::lighting::Terms;
+use crate::math;
+use crate::scene::{Camera, Scene};
+pub use crate::scenes::Technique;
+use crate::section1::{self, shadow_test, Workspace};
+use crate::section2::{MarchSettings, TexelScene};
+use crate::section3::{
+    self, v1_composite, v1_sort, Sample, VolumeScene, VolumeSettings, LIGHT_LEVEL,
+};
+use crate::weber_penn::TreeClass;
+use alloc::vec::Vec;
+use glam::Vec3;
+
+/// Default `far-fraction`: a tree under a fifth of the image height is far.
+pub const DEFAULT_FAR_FRACTION: f32 = 0.2;
+
+/// Height of the bounding box `lo..hi` on screen, as a fraction of the image
+/// height: the span of its 8 projected corners' `y_ndc`, halved. A box with a
+/// corner at or behind the eye plane (`w ≤ near`) counts as covering the
+/// whole screen (it is as near as can be).
+pub fn screen_fraction(lo: Vec3, hi: Vec3, camera: &Camera, aspect: f32) -> f32 {
+    let m = camera.clip_from_world(aspect);
+    let (mut y0, mut y1) = (f32::INFINITY, f32::NEG_INFINITY);
+    for c in 0..8 {
+        let p = Vec3::new(
+            if c & 1 == 0 { lo.x } else { hi.x },
+            if c & 2 == 0 { lo.y } else { hi.y },
+            if c & 4 == 0 { lo.z } else { hi.z },
+        );
+        let q = m * p.extend(1.0);
+        if q.w <= camera.near {
+            return f32::INFINITY;
+        }
+        let y = q.y / q.w;
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    0.5 * (y1 - y0)
+}
+
+/// The classification of §4: far (`fraction < far_fraction`) → volumes;
+/// near broadleaf → polygons; near conifer → texels. Exactly at the
+/// threshold a tree is near.
+pub fn classify(class: TreeClass, fraction: f32, far_fraction: f32) -> Technique {
+    if fraction < far_fraction {
+        Technique::Volumes
+    } else {
+        match class {
+            TreeClass::Broadleaf => Technique::Polygons,
+            TreeClass::Conifer => Technique::Texels,
+        }
+    }
+}
+
+/// Class ids of the `classes` stage.
+pub mod class {
+    /// No surface or medium: sky.
+    pub const SKY: u8 = 0;
+    /// Terrain (a §1 polygon that is no tree's).
+    pub const TERRAIN: u8 = 1;
+    /// §1 broadleaf polygons.
+    pub const BROADLEAF: u8 = 2;
+    /// §2 conifer (needle texels or trunk and branch polygons).
+    pub const CONIFER: u8 = 3;
+    /// §3 far trees.
+    pub const FAR: u8 = 4;
+    /// Grass texels.
+    pub const GRASS: u8 = 5;
+}
+
+/// A landscape ready to render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Landscape {
+    /// §1's polygons: terrain, broadleaf trees, conifer trunks and branches.
+    pub polygons: Scene,
+    /// §2's texel boxes: conifer needle bundles, then grass (from `grass_first_box`).
+    pub texels: TexelScene,
+    /// The first grass box in `texels.boxes`.
+    pub grass_first_box: usize,
+    /// §3's far trees.
+    pub volumes: VolumeScene,
+    /// The world box the SZ-buffer is fitted to (the near part).
+    pub sz_bounds: (Vec3, Vec3),
+    /// For each §1 triangle range, the class it belongs to: `(first, count, class)`.
+    pub triangle_classes: Vec<(usize, usize, u8)>,
+}
+
+/// One pixel of the landscape.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LandscapePixel {
+    /// The class that contributes most.
+    pub class: u8,
+    /// The §1 layer (terrain, broadleaf, conifer stems) with cross-technique shadows, or sky.
+    pub broadleaf_layer: Vec3,
+    /// Composited §2 needle contributions (premultiplied).
+    pub conifer_layer: Vec3,
+    /// Composited §3 contributions (premultiplied).
+    pub far_layer: Vec3,
+    /// Composited grass contributions (premultiplied).
+    pub grass_layer: Vec3,
+    /// Distance from the eye to the §1 layer (0 for sky).
+    pub depth: f32,
+    /// The final colour.
+    pub color: Vec3,
+}
+
+/// Render settings of the landscape (those of §1, §2 and §3 together).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandscapeSettings {
+    /// SZ-buffer side.
+    pub sz_size: u32,
+    /// §2 marching.
+    pub march: MarchSettings,
+    /// §3 marching.
+    pub volume: VolumeSettings,
+}
+
+/// Render the landscape.
+pub fn render(
+    l: &Landscape,
+    width: u32,
+    height: u32,
+    ls: LandscapeSettings,
+) -> Result<Vec<LandscapePixel>, Error> {
+    l.polygons.validate()?;
+    let vp = Viewport { width, height };
+    let mut ws = Workspace::default();
+    let sz_m =
+        section1::light_clip_from_bounds(l.polygons.light.to_light, l.sz_bounds.0, l.sz_bounds.1);
+    let sz = section1::sz_pass_with(&l.polygons, ls.sz_size, &mut ws, sz_m)?;
+    let sc = section1::sc_pass(&l.polygons, vp, &mut ws)?;
+    let a = section1::lit_pass(&l.polygons, vp, Terms::Full, &mut ws);
+    let b = section1::lit_pass(&l.polygons, vp, Terms::AmbientOnly, &mut ws);
+    let mask = section1::shadow_mask(&sc, &sz);
+    let cam = &l.polygons.camera;
+    let half_h = math::tan(math::radians(cam.fovy_deg) * 0.5);
+    let tex = crate::section2::Ctx::new(&l.texels, ls.march);
+    let probe = section3::Ctx::new(&l.volumes, ls.volume, 0.0);
+    let mut vol = section3::Ctx::new(&l.volumes, ls.volume, 2.0 * half_h / height as f32);
+    // Polygons shadow media through the SZ-buffer (a point is lit by C1 or C3;
+    // it has no IDcolor of its own, so C2 never holds).
+    let sz_lit = |p: Vec3| -> f32 {
+        let t = shadow_test(p, 0, &sz);
+        if t.c1 || t.c3 {
+            1.0
+        } else {
+            0.0
+        }
+    };
+    let media = |p: Vec3, own: Option<usize>| -> f32 {
+        math::exp(-tex.light_optical_depth(p, own)) * probe.sun_transmittance(p, LIGHT_LEVEL)
+    };
+    vol.fill_light(&|p| sz_lit(p) * media(p, None));
+    let n_cells = l.volumes.cells.len() as u32;
+    let f = (cam.target - cam.eye).normalize();
+    let s = f.cross(cam.up).normalize();
+    let u = s.cross(f);
+    let half_w = half_h * width as f32 / height as f32;
+    let mut out = Vec::with_capacity((width * height) as usize);
+    let mut samples: Vec<Sample> = Vec::new();
+    for row in 0..height {
+        for col in 0..width {
+            let i = (row * width + col) as usize;
+            let x = ((col as f32 + 0.5) / width as f32) * 2.0 - 1.0;
+            let y = 1.0 - ((row as f32 + 0.5) / height as f32) * 2.0;
+            let d = (f + s * (x * half_w) + u * (y * half_h)).normalize();
+            let id = section1::id_at(&sc.ids, i);
+            let (t_layer, layer, layer_class) = if id == 0 {
+                (f32::INFINITY, l.polygons.sky, class::SKY)
+            } else {
+                let p = sc.position[i];
+                let (ca, cb) = (Vec3::from(a.rgb[i]), Vec3::from(b.rgb[i]));
+                // Shadowed by polygons (S5): B; lit: B + (A − B)·T_media.
+                let c = if mask[i] != 0 {
+                    cb
+                } else {
+                    cb + (ca - cb) * media(p, None)
+                };
+                let tri = (id - 1) as usize;
+                let cls = l
+                    .triangle_classes
+                    .iter()
+                    .find(|(first, n, _)| tri >= *first && tri < first + n)
+                    .map_or(class::TERRAIN, |r| r.2);
+                ((p - cam.eye).length(), c, cls)
+            };
+            samples.clear();
+            section3::gather(&vol, cam.eye, d, t_layer, &mut samples);
+            tex.samples(
+                cam.eye,
+                d,
+                t_layer,
+                n_cells,
+                &|p, b| sz_lit(p) * media(p, Some(b)),
+                &mut samples,
+            );
+            v1_sort(&mut samples);
+            let (c, t, used, _) = v1_composite(&samples);
+            // Split the composite by technique (same weights as v1_composite).
+            let mut layers = [Vec3::ZERO; 3]; // conifer, far, grass
+            let mut weights = [0.0f32; 3];
+            let mut tt = 1.0f32;
+            for smp in &samples[..used as usize] {
+                let w = tt * smp.alpha;
+                let k = if smp.cell < n_cells {
+                    1
+                } else if ((smp.cell - n_cells) as usize) < l.grass_first_box {
+                    0
+                } else {
+                    2
+                };
+                layers[k] += smp.color * w;
+                weights[k] += w;
+                tt *= 1.0 - smp.alpha;
+            }
+            let layer_weight = if id == 0 { 0.0 } else { t };
+            let mut best = (layer_weight, layer_class);
+            for (k, cls) in [(0, class::CONIFER), (1, class::FAR), (2, class::GRASS)] {
+                if weights[k] > best.0 {
+                    best = (weights[k], cls);
+                }
+            }
+            out.push(LandscapePixel {
+                class: if best.0 > 0.0 { best.1 } else { layer_class },
+                broadleaf_layer: layer,
+                conifer_layer: layers[0],
+                far_layer: layers[1],
+                grass_layer: layers[2],
+                depth: if id == 0 { 0.0 } else { t_layer },
+                color: c + layer * t,
+            });
+        }
+    }
+    Ok(out)
+}
