@@ -38,6 +38,8 @@ extern crate alloc;
 extern crate std;
 
 pub mod bsp;
+#[cfg(feature = "std")]
+pub mod compare;
 pub mod error;
 pub mod gl;
 pub mod landscape;

@@ -14,7 +14,10 @@ const USAGE: &str = "usage:
   sylva scenes
   sylva render (SCENE | --all) [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
   sylva export SCENE [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
-  sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...";
+  sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...
+  sylva compare REFERENCE CANDIDATE [--method exact|threshold|ulp|position|fuzzy]
+        [--threshold T] [--max-failing N|P%] [--ulps N] [--radius R] [--mask FILE.png]
+  sylva vectors [--out DIR]";
 
 /// A command-line mistake or a refused input: message and exit code 2.
 struct Usage(String);
@@ -269,6 +272,106 @@ fn bench(args: &[String]) -> Result<(), Usage> {
     Ok(())
 }
 
+/// `sylva compare`: exit 0 pass, 1 fail (as `Ok(false)`), 2 bad input.
+fn compare(args: &[String]) -> Result<bool, Usage> {
+    use sylva::compare::{compare, read_picture, write_mask, MaxFailing, Method};
+    let mut files = Vec::new();
+    let (mut method, mut threshold, mut max_failing, mut ulps, mut radius, mut mask) = (
+        String::from("exact"),
+        0.0f64,
+        MaxFailing::Count(0),
+        0u32,
+        1u32,
+        None::<PathBuf>,
+    );
+    let mut i = 0;
+    let value = |i: usize, flag: &str| -> Result<String, Usage> {
+        args.get(i + 1)
+            .cloned()
+            .ok_or_else(|| Usage(format!("{flag} needs a value")))
+    };
+    let number = |v: &str, flag: &str| -> Result<f64, Usage> {
+        v.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite() && *x >= 0.0)
+            .ok_or_else(|| Usage(format!("{flag}: '{v}' is not a number ≥ 0")))
+    };
+    while i < args.len() {
+        let a = args[i].as_str();
+        match a {
+            "--method" => {
+                method = value(i, a)?;
+                i += 1;
+            }
+            "--threshold" => {
+                threshold = number(&value(i, a)?, a)?;
+                i += 1;
+            }
+            "--max-failing" => {
+                max_failing = MaxFailing::parse(&value(i, a)?)?;
+                i += 1;
+            }
+            "--ulps" => {
+                ulps = number(&value(i, a)?, a)? as u32;
+                i += 1;
+            }
+            "--radius" => {
+                radius = number(&value(i, a)?, a)? as u32;
+                i += 1;
+            }
+            "--mask" => {
+                mask = Some(PathBuf::from(value(i, a)?));
+                i += 1;
+            }
+            _ if a.starts_with('-') => return Err(Usage(format!("unknown option '{a}'"))),
+            _ => files.push(PathBuf::from(a)),
+        }
+        i += 1;
+    }
+    if files.len() != 2 {
+        return Err(Usage(String::from(
+            "compare wants exactly two files: REFERENCE CANDIDATE",
+        )));
+    }
+    let m = match method.as_str() {
+        "exact" => Method::Exact,
+        "threshold" => Method::Threshold,
+        "ulp" => Method::Ulp(ulps),
+        "position" => Method::Position(radius),
+        "fuzzy" => Method::Fuzzy(radius),
+        other => {
+            return Err(Usage(format!(
+                "unknown method '{other}' (exact, threshold, ulp, position, fuzzy)"
+            )))
+        }
+    };
+    let r = read_picture(&files[0])?;
+    let c = read_picture(&files[1])?;
+    let rep = compare(&r, &c, m, threshold)?;
+    let ok = max_failing.allows(rep.failing, rep.pixels);
+    println!(
+        "method {method}, threshold {threshold}, {}x{}x{} {}",
+        r.width,
+        r.height,
+        r.channels,
+        if r.float { "f32" } else { "u8" }
+    );
+    let maxes: Vec<String> = rep.max_abs.iter().map(|v| format!("{v}")).collect();
+    println!("max abs difference per channel: {}", maxes.join(" "));
+    println!("rmse {:.6e}, psnr {:.2} dB", rep.rmse, rep.psnr);
+    println!(
+        "failing pixels {} of {} ({:.4}%)",
+        rep.failing,
+        rep.pixels,
+        100.0 * rep.failing as f64 / rep.pixels.max(1) as f64
+    );
+    if let Some(path) = mask {
+        write_mask(&path, r.width, r.height, &rep.pass_mask)?;
+    }
+    println!("{}", if ok { "PASS" } else { "FAIL" });
+    Ok(ok)
+}
+
 fn run(args: &[String]) -> Result<(), Usage> {
     match args.first().map(String::as_str) {
         Some("scenes") if args.len() == 1 => {
@@ -291,6 +394,16 @@ fn run(args: &[String]) -> Result<(), Usage> {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("compare") {
+        return match compare(&args[1..]) {
+            Ok(true) => ExitCode::SUCCESS,
+            Ok(false) => ExitCode::from(1),
+            Err(Usage(msg)) => {
+                eprintln!("sylva: error: {msg}");
+                ExitCode::from(2)
+            }
+        };
+    }
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Usage(msg)) => {

@@ -1,0 +1,309 @@
+//! `sylva compare` (feature `std`): compare a candidate image with a
+//! reference, with the tolerance a stage deserves (`spec/oracle.md`).
+//!
+//! Images are PNG (8-bit, values 0–255) or PFM (32-bit floats). Both must
+//! have the same size and channel count. Methods: `exact`, `threshold`,
+//! `ulp`, `position`, `fuzzy`.
+
+use crate::error::Error;
+use crate::output::decode_pfm;
+use std::format;
+use std::path::Path;
+use std::string::{String, ToString};
+use std::vec::Vec;
+
+/// An image as channel values (0–255 for PNG, floats for PFM), top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Picture {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Channels per pixel.
+    pub channels: u8,
+    /// Values, row-major, channels interleaved.
+    pub data: Vec<f32>,
+    /// True for PFM (float) data, false for 8-bit PNG.
+    pub float: bool,
+}
+
+impl Picture {
+    /// Value `c` of pixel `(x, y)`.
+    pub fn at(&self, x: u32, y: u32, c: u8) -> f32 {
+        self.data[((y * self.width + x) as usize) * self.channels as usize + c as usize]
+    }
+}
+
+/// Read a PNG or PFM file (by its first bytes).
+pub fn read_picture(path: &Path) -> Result<Picture, Error> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+    if bytes.starts_with(b"PF") || bytes.starts_with(b"Pf") {
+        let (w, h, c, data) =
+            decode_pfm(&bytes).map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+        return Ok(Picture {
+            width: w,
+            height: h,
+            channels: c,
+            data,
+            float: true,
+        });
+    }
+    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
+        .map_err(|e| Error::Io(format!("{}: not a PNG or PFM file: {e}", path.display())))?;
+    let (w, h) = (img.width(), img.height());
+    let (channels, raw): (u8, Vec<u8>) = match img.color().channel_count() {
+        1 | 2 => (1, img.to_luma8().into_raw()),
+        _ => (3, img.to_rgb8().into_raw()),
+    };
+    Ok(Picture {
+        width: w,
+        height: h,
+        channels,
+        data: raw.into_iter().map(|v| v as f32).collect(),
+        float: false,
+    })
+}
+
+/// A comparison method and its parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Every value equal (floats to the bit; NaN equals NaN).
+    Exact,
+    /// Every channel within `threshold`.
+    Threshold,
+    /// Floats within `ulps` units in the last place (NaN equals NaN); 8-bit values within `ulps`.
+    Ulp(u32),
+    /// A pixel passes when some pixel within `radius` in the other image
+    /// matches it within `threshold`, checked in both directions.
+    Position(u32),
+    /// Both images box-blurred with radius `r` (a (2r+1)² mean, clamped at
+    /// the borders), then compared within `threshold`.
+    Fuzzy(u32),
+}
+
+/// What a comparison found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// Largest absolute difference per channel.
+    pub max_abs: Vec<f64>,
+    /// Root mean square difference over all values.
+    pub rmse: f64,
+    /// Peak signal-to-noise ratio in dB (peak 255 for PNG, 1 for PFM; infinite when equal).
+    pub psnr: f64,
+    /// Pixels that fail the method.
+    pub failing: usize,
+    /// Pixels in all.
+    pub pixels: usize,
+    /// Per-pixel pass (true) or fail.
+    pub pass_mask: Vec<bool>,
+}
+
+/// Units in the last place between two floats, on the ordered line of f32
+/// values where +0 and −0 coincide (NaN = NaN is 0; NaN against a number is max).
+pub fn ulp_distance(a: f32, b: f32) -> u32 {
+    if a.is_nan() && b.is_nan() {
+        return 0;
+    }
+    if a.is_nan() || b.is_nan() {
+        return u32::MAX;
+    }
+    let key = |x: f32| {
+        let i = x.to_bits() as i32;
+        if i < 0 {
+            i32::MIN.wrapping_sub(i) as i64
+        } else {
+            i as i64
+        }
+    };
+    (key(a) - key(b)).unsigned_abs().min(u32::MAX as u64) as u32
+}
+
+fn values_match(a: f32, b: f32, method: Method, threshold: f64) -> bool {
+    match method {
+        Method::Exact => a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+        Method::Ulp(n) => ulp_distance(a, b) <= n,
+        _ => (a.is_nan() && b.is_nan()) || ((a as f64 - b as f64).abs() <= threshold),
+    }
+}
+
+fn pixel_match(
+    r: &Picture,
+    c: &Picture,
+    (rx, ry): (u32, u32),
+    (cx, cy): (u32, u32),
+    method: Method,
+    threshold: f64,
+) -> bool {
+    (0..r.channels).all(|k| values_match(r.at(rx, ry, k), c.at(cx, cy, k), method, threshold))
+}
+
+fn blur(p: &Picture, r: u32) -> Picture {
+    let mut out = p.clone();
+    let (w, h) = (p.width as i64, p.height as i64);
+    for y in 0..h {
+        for x in 0..w {
+            for k in 0..p.channels {
+                let (mut s, mut n) = (0.0f64, 0.0f64);
+                for dy in -(r as i64)..=r as i64 {
+                    for dx in -(r as i64)..=r as i64 {
+                        let (xx, yy) = ((x + dx).clamp(0, w - 1), (y + dy).clamp(0, h - 1));
+                        s += p.at(xx as u32, yy as u32, k) as f64;
+                        n += 1.0;
+                    }
+                }
+                out.data[((y * w + x) as usize) * p.channels as usize + k as usize] =
+                    (s / n) as f32;
+            }
+        }
+    }
+    out
+}
+
+/// Compare `candidate` with `reference`.
+pub fn compare(
+    reference: &Picture,
+    candidate: &Picture,
+    method: Method,
+    threshold: f64,
+) -> Result<Report, Error> {
+    if (reference.width, reference.height, reference.channels)
+        != (candidate.width, candidate.height, candidate.channels)
+    {
+        return Err(Error::Io(format!(
+            "images differ in size: reference {}x{}x{}, candidate {}x{}x{}",
+            reference.width,
+            reference.height,
+            reference.channels,
+            candidate.width,
+            candidate.height,
+            candidate.channels
+        )));
+    }
+    let (w, h, ch) = (
+        reference.width,
+        reference.height,
+        reference.channels as usize,
+    );
+    let mut max_abs = vec_of(ch);
+    let mut sq = 0.0f64;
+    for (i, (a, b)) in reference.data.iter().zip(&candidate.data).enumerate() {
+        if a.is_nan() && b.is_nan() {
+            continue;
+        }
+        let d = (*a as f64 - *b as f64).abs();
+        let d = if d.is_nan() { f64::INFINITY } else { d };
+        max_abs[i % ch] = max_abs[i % ch].max(d);
+        sq += d * d;
+    }
+    let n = reference.data.len().max(1) as f64;
+    let rmse = (sq / n).sqrt();
+    let peak = if reference.float { 1.0 } else { 255.0 };
+    let psnr = if rmse == 0.0 {
+        f64::INFINITY
+    } else {
+        20.0 * (peak / rmse).log10()
+    };
+    let (r, c) = match method {
+        Method::Fuzzy(radius) => (blur(reference, radius), blur(candidate, radius)),
+        _ => (reference.clone(), candidate.clone()),
+    };
+    let mut pass_mask = std::vec![true; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            let ok = match method {
+                Method::Position(radius) => {
+                    let near = |a: &Picture, b: &Picture| {
+                        let rr = radius as i64;
+                        (-rr..=rr).any(|dy| {
+                            (-rr..=rr).any(|dx| {
+                                let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+                                xx >= 0
+                                    && yy >= 0
+                                    && xx < w as i64
+                                    && yy < h as i64
+                                    && pixel_match(
+                                        a,
+                                        b,
+                                        (x, y),
+                                        (xx as u32, yy as u32),
+                                        method,
+                                        threshold,
+                                    )
+                            })
+                        })
+                    };
+                    near(&r, &c) && near(&c, &r)
+                }
+                _ => pixel_match(&r, &c, (x, y), (x, y), method, threshold),
+            };
+            pass_mask[(y * w + x) as usize] = ok;
+        }
+    }
+    let failing = pass_mask.iter().filter(|p| !**p).count();
+    Ok(Report {
+        max_abs,
+        rmse,
+        psnr,
+        failing,
+        pixels: (w * h) as usize,
+        pass_mask,
+    })
+}
+
+fn vec_of(n: usize) -> Vec<f64> {
+    std::vec![0.0; n]
+}
+
+/// The failing-pixel budget: a count (`5`) or a fraction of the pixels (`0.5%`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MaxFailing {
+    /// At most this many pixels.
+    Count(usize),
+    /// At most this fraction of the pixels.
+    Fraction(f64),
+}
+
+impl MaxFailing {
+    /// Parse `N` or `P%`.
+    pub fn parse(s: &str) -> Result<MaxFailing, Error> {
+        let bad = || Error::BadSetting {
+            key: String::from("--max-failing"),
+            value: s.to_string(),
+            reason: String::from("want a count or a percentage like 0.5%"),
+        };
+        if let Some(p) = s.strip_suffix('%') {
+            let v: f64 = p.parse().map_err(|_| bad())?;
+            if !(0.0..=100.0).contains(&v) {
+                return Err(bad());
+            }
+            Ok(MaxFailing::Fraction(v / 100.0))
+        } else {
+            Ok(MaxFailing::Count(s.parse().map_err(|_| bad())?))
+        }
+    }
+
+    /// Does `failing` of `pixels` stay within the budget?
+    pub fn allows(self, failing: usize, pixels: usize) -> bool {
+        match self {
+            MaxFailing::Count(n) => failing <= n,
+            MaxFailing::Fraction(f) => failing as f64 <= f * pixels as f64,
+        }
+    }
+}
+
+/// Write the error mask: green where a pixel passes, red where it fails.
+pub fn write_mask(path: &Path, width: u32, height: u32, pass: &[bool]) -> Result<(), Error> {
+    let rgb: Vec<u8> = pass
+        .iter()
+        .flat_map(|p| if *p { [0u8, 200, 0] } else { [255u8, 0, 0] })
+        .collect();
+    image::save_buffer_with_format(
+        path,
+        &rgb,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
