@@ -55,6 +55,7 @@ pub mod section2;
 pub mod section3;
 pub mod settings;
 pub mod stages;
+pub mod vectors;
 pub mod weber_penn;
 
 pub use error::Error;

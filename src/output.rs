@@ -255,7 +255,7 @@ pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
         let secs = info.seconds.get(i).copied().unwrap_or(0.0);
         let _ = write!(
             s,
-            "{}\n    {{\"name\": {}, \"width\": {}, \"height\": {}, \"type\": \"{kind}\", \"channels\": {}, \"view\": {}, \"data\": {}, \"digest\": \"{:016x}\", \"seconds\": {:.6}}}",
+            "{}\n    {{\"name\": {}, \"width\": {}, \"height\": {}, \"type\": \"{kind}\", \"channels\": {}, \"view\": {}, \"data\": {}, \"digest\": \"{:016x}\", \"seconds\": {:.6}, \"compare\": {{\"method\": \"{}\", \"threshold\": {}, \"max_failing\": \"{}\"}}}}",
             if i == 0 { "" } else { "," },
             json_string(st.name),
             st.width,
@@ -264,7 +264,10 @@ pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
             json_string(&view),
             json_string(&data),
             st.digest(),
-            secs
+            secs,
+            crate::stages::recommended_comparison(st).0,
+            crate::stages::recommended_comparison(st).1,
+            crate::stages::recommended_comparison(st).2
         );
     }
     s.push_str("\n  ]\n}\n");
@@ -453,15 +456,112 @@ fn mat4_json(m: &glam::Mat4) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-/// `sylva export`: OBJ, MTL, texture PNGs and `scene.json` into
-/// `out_dir/<scene>-export/`, atomically.
+/// `sylva export` of a §1 scene: OBJ, MTL, texture PNGs and `scene.json`
+/// into `out_dir/<scene>-export/`, atomically.
 pub fn write_export(
     out_dir: &Path,
     scene: &Scene,
     settings: &crate::settings::Settings,
 ) -> Result<PathBuf, Error> {
+    write_export_media(out_dir, scene, None, None, settings)
+}
+
+/// The raw little-endian f32 layout of a texel grid: per voxel
+/// `rho, t_T.x, t_T.y, t_T.z, kd, ks, ka`, u fastest, then v, then w.
+pub fn texel_grid_bytes(g: &crate::section2::TexelGrid) -> Vec<u8> {
+    g.voxels
+        .iter()
+        .flat_map(|v| [v.rho, v.t.x, v.t.y, v.t.z, v.kd, v.ks, v.ka])
+        .flat_map(|x| x.to_le_bytes())
+        .collect()
+}
+
+/// The raw little-endian f32 layout of one volume level: per voxel
+/// `density, normal.x, normal.y, normal.z, albedo.r, albedo.g, albedo.b`,
+/// u fastest, then v (up), then w.
+pub fn volume_level_bytes(l: &crate::section3::VolumeLevel) -> Vec<u8> {
+    l.voxels
+        .iter()
+        .flat_map(|v| {
+            [
+                v.density, v.normal.x, v.normal.y, v.normal.z, v.albedo.x, v.albedo.y, v.albedo.z,
+            ]
+        })
+        .flat_map(|x| x.to_le_bytes())
+        .collect()
+}
+
+/// `sylva export` of any scene: the polygons as for §1, and where the scene
+/// has them, §2's texel grids (`texel-grid-<i>.bin` + `.json`) and boxes
+/// (`texel-boxes.json`), §3's volumes (`volume-<i>-level-<k>.bin` +
+/// `volume-<i>.json`) and texcells (`texcells.json`); formats in `spec/formats.md`.
+pub fn write_export_media(
+    out_dir: &Path,
+    scene: &Scene,
+    texels: Option<&crate::section2::TexelScene>,
+    volumes: Option<&crate::section3::VolumeScene>,
+    settings: &crate::settings::Settings,
+) -> Result<PathBuf, Error> {
     scene.validate()?;
     write_atomically(out_dir, &format!("{}-export", scene.name), |dir| {
+        if let Some(t) = texels {
+            for (i, g) in t.grids.iter().enumerate() {
+                write_bytes(
+                    &dir.join(format!("texel-grid-{i}.bin")),
+                    &texel_grid_bytes(g),
+                )?;
+                let header = format!(
+                    "{{\"nu\": {}, \"nv\": {}, \"nw\": {}, \"channels\": [\"rho\", \"t_x\", \"t_y\", \"t_z\", \"kd\", \"ks\", \"ka\"], \"layout\": \"f32 little-endian, channels interleaved, u fastest, then v, then w\", \"color\": {}, \"shininess\": {}}}\n",
+                    g.nu, g.nv, g.nw, vec3_json(glam::Vec3::from(g.color)), g.shininess
+                );
+                write_bytes(&dir.join(format!("texel-grid-{i}.json")), header.as_bytes())?;
+            }
+            let mut s = String::from("[");
+            for (i, b) in t.boxes.iter().enumerate() {
+                let c: Vec<String> = b.corners.iter().map(|p| vec3_json(*p)).collect();
+                let _ = write!(
+                    s,
+                    "{}\n  {{\"grid\": {}, \"corners\": [{}]}}",
+                    if i == 0 { "" } else { "," },
+                    b.grid,
+                    c.join(", ")
+                );
+            }
+            s.push_str("\n]\n");
+            write_bytes(&dir.join("texel-boxes.json"), s.as_bytes())?;
+        }
+        if let Some(v) = volumes {
+            for (i, vol) in v.volumes.iter().enumerate() {
+                let mut ns = Vec::new();
+                for (k, l) in vol.levels.iter().enumerate() {
+                    write_bytes(
+                        &dir.join(format!("volume-{i}-level-{k}.bin")),
+                        &volume_level_bytes(l),
+                    )?;
+                    ns.push(l.n.to_string());
+                }
+                let header = format!(
+                    "{{\"species\": {}, \"size\": {}, \"levels\": [{}], \"channels\": [\"density\", \"normal_x\", \"normal_y\", \"normal_z\", \"albedo_r\", \"albedo_g\", \"albedo_b\"], \"layout\": \"f32 little-endian, channels interleaved, u fastest, then v (up), then w; level k has levels[k]^3 voxels\"}}\n",
+                    json_string(&vol.species), vec3_json(vol.size), ns.join(", ")
+                );
+                write_bytes(&dir.join(format!("volume-{i}.json")), header.as_bytes())?;
+            }
+            let mut s = String::from("[");
+            for (i, c) in v.cells.iter().enumerate() {
+                let _ = write!(
+                    s,
+                    "{}\n  {{\"volume\": {}, \"origin\": {}, \"axes\": [{}, {}, {}]}}",
+                    if i == 0 { "" } else { "," },
+                    c.volume,
+                    vec3_json(c.origin),
+                    vec3_json(c.axes.x_axis),
+                    vec3_json(c.axes.y_axis),
+                    vec3_json(c.axes.z_axis)
+                );
+            }
+            s.push_str("\n]\n");
+            write_bytes(&dir.join("texcells.json"), s.as_bytes())?;
+        }
         write_bytes(&dir.join("scene.obj"), scene_obj(scene).as_bytes())?;
         write_bytes(&dir.join("scene.mtl"), scene_mtl(scene).as_bytes())?;
         for (i, t) in scene.textures.iter().enumerate() {

@@ -572,3 +572,19 @@ pub fn render_landscape(
     progress("final");
     Ok(out)
 }
+
+/// The comparison sylva recommends for a stage (`spec/oracle.md`): method,
+/// threshold (in the file's units: 0–255 for PNG, the value for PFM) and the
+/// failing-pixel budget. Ports that claim bit-exactness use `exact` instead.
+pub fn recommended_comparison(stage: &Stage) -> (&'static str, f64, &'static str) {
+    let eight_bit = matches!(stage.data, StageData::U8 { .. });
+    match stage.name {
+        "sz-id" | "sc-id" | "shadow-mask" | "classes" => ("position", 0.0, "1%"),
+        "sz-depth" | "sc-position" => ("threshold", 1e-4, "1%"),
+        "a" | "b" => ("threshold", 1.0 / 255.0, "1%"),
+        "final" if eight_bit => ("fuzzy", 2.0, "1%"),
+        "box-count" | "sample-count" => ("threshold", 1.0, "2%"),
+        "depth" => ("threshold", 0.05, "1%"),
+        _ => ("fuzzy", 0.02, "1%"),
+    }
+}

@@ -131,3 +131,91 @@ fn export_command_writes_the_folder() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+fn read_f32s(path: &std::path::Path) -> Vec<f32> {
+    std::fs::read(path)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+/// §2 export: every texel grid reads back to the in-memory voxels (7 f32 per
+/// voxel, u fastest) with its header, and every box's corners are written.
+#[test]
+fn texel_grids_and_boxes_read_back() {
+    let mut s = scenes::default_settings("needle-bundle").unwrap();
+    s.apply("texel-resolution", "8").unwrap();
+    let t = scenes::build_texels("needle-bundle", &s).unwrap();
+    let dir = temp_dir("texels");
+    let out = sylva::output::write_export_media(&dir, &t.polygons, Some(&t), None, &s).unwrap();
+    for (i, g) in t.grids.iter().enumerate() {
+        let data = read_f32s(&out.join(format!("texel-grid-{i}.bin")));
+        assert_eq!(data.len(), g.voxels.len() * 7);
+        for (k, v) in g.voxels.iter().enumerate() {
+            assert_eq!(
+                &data[k * 7..k * 7 + 7],
+                &[v.rho, v.t.x, v.t.y, v.t.z, v.kd, v.ks, v.ka]
+            );
+        }
+        let header = std::fs::read_to_string(out.join(format!("texel-grid-{i}.json"))).unwrap();
+        assert!(
+            header.contains("\"nu\": 8, \"nv\": 8, \"nw\": 8"),
+            "{header}"
+        );
+    }
+    let boxes = std::fs::read_to_string(out.join("texel-boxes.json")).unwrap();
+    let c = t.boxes[0].corners[7];
+    assert!(
+        boxes.contains(&format!("[{}, {}, {}]", c.x, c.y, c.z)),
+        "{boxes}"
+    );
+}
+
+/// §3 export: every level of every volume reads back, and the texcells.
+#[test]
+fn volumes_and_texcells_read_back() {
+    let s = scenes::default_settings("overlap").unwrap();
+    let v = scenes::build_volumes("overlap", &s).unwrap();
+    let dir = temp_dir("volumes");
+    let out = sylva::output::write_export_media(&dir, &v.polygons, None, Some(&v), &s).unwrap();
+    for (i, vol) in v.volumes.iter().enumerate() {
+        for (k, l) in vol.levels.iter().enumerate() {
+            let data = read_f32s(&out.join(format!("volume-{i}-level-{k}.bin")));
+            assert_eq!(data.len(), l.voxels.len() * 7);
+            let x = &l.voxels[l.voxels.len() / 2];
+            let j = l.voxels.len() / 2 * 7;
+            assert_eq!(
+                &data[j..j + 7],
+                &[
+                    x.density, x.normal.x, x.normal.y, x.normal.z, x.albedo.x, x.albedo.y,
+                    x.albedo.z
+                ]
+            );
+        }
+        let header = std::fs::read_to_string(out.join(format!("volume-{i}.json"))).unwrap();
+        assert!(header.contains("\"levels\": [16, 8, 4, 2, 1]"), "{header}");
+    }
+    let cells = std::fs::read_to_string(out.join("texcells.json")).unwrap();
+    assert_eq!(cells.matches("\"volume\"").count(), v.cells.len());
+    // The terrain is in the OBJ.
+    let obj = std::fs::read_to_string(out.join("scene.obj")).unwrap();
+    assert_eq!(
+        obj.lines().filter(|l| l.starts_with("f ")).count(),
+        v.polygons.mesh.triangles.len()
+    );
+}
+
+/// The committed test vectors are what sylva computes now, byte for byte.
+#[test]
+fn committed_vectors_are_current() {
+    let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/spec/vectors"));
+    let files = sylva::vectors::all();
+    assert!(files.len() >= 16);
+    for (name, text) in files {
+        let committed = std::fs::read_to_string(dir.join(&name)).unwrap_or_else(|_| {
+            panic!("spec/vectors/{name} is missing: run `cargo run -- vectors --out spec/vectors`")
+        });
+        assert!(committed == text, "spec/vectors/{name} differs from what sylva computes: regenerate it and review the change");
+    }
+}

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
-use sylva::output::{write_export, write_render, RunInfo};
+use sylva::output::{write_export_media, write_render, RunInfo};
 use sylva::scenes::Technique;
 use sylva::scenes::{self, SCENES};
 use sylva::settings::Settings;
@@ -191,13 +191,22 @@ fn export(args: &[String]) -> Result<(), Usage> {
     let a = parse(args, false, false)?;
     for name in &a.scenes {
         let settings = a.settings(name)?;
-        if scenes::technique(name)? == Technique::Texels {
-            return Err(Usage(format!(
-                "export of §2 scenes (texels) is not built yet: '{name}'"
-            )));
-        }
-        let scene = scenes::build(name, &settings)?;
-        let dir = write_export(&a.out, &scene, &settings)?;
+        let (scene, texels, volumes) = match scenes::technique(name)? {
+            Technique::Polygons => (scenes::build(name, &settings)?, None, None),
+            Technique::Texels => {
+                let t = scenes::build_texels(name, &settings)?;
+                (t.polygons.clone(), Some(t), None)
+            }
+            Technique::Volumes => {
+                let v = scenes::build_volumes(name, &settings)?;
+                (v.polygons.clone(), None, Some(v))
+            }
+            Technique::Landscape => {
+                let l = scenes::landscape(&settings)?;
+                (l.polygons, Some(l.texels), Some(l.volumes))
+            }
+        };
+        let dir = write_export_media(&a.out, &scene, texels.as_ref(), volumes.as_ref(), &settings)?;
         eprintln!(
             "sylva: {name}: exported {} triangles to {}",
             scene.mesh.triangles.len(),
@@ -383,6 +392,23 @@ fn run(args: &[String]) -> Result<(), Usage> {
         Some("render") => render(&args[1..]),
         Some("export") => export(&args[1..]),
         Some("bench") => bench(&args[1..]),
+        Some("vectors") => {
+            let out = match args.get(1).map(String::as_str) {
+                None => PathBuf::from("vectors"),
+                Some("--out") => PathBuf::from(
+                    args.get(2)
+                        .ok_or_else(|| Usage(String::from("--out needs a value")))?,
+                ),
+                Some(other) => return Err(Usage(format!("unknown option '{other}'"))),
+            };
+            std::fs::create_dir_all(&out).map_err(|e| Usage(format!("{}: {e}", out.display())))?;
+            for (name, text) in sylva::vectors::all() {
+                std::fs::write(out.join(&name), text)
+                    .map_err(|e| Usage(format!("{}: {e}", out.join(&name).display())))?;
+            }
+            eprintln!("sylva: wrote test vectors to {}", out.display());
+            Ok(())
+        }
         Some("--help") | Some("-h") | Some("help") => {
             println!("{USAGE}");
             Ok(())

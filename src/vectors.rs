@@ -1,0 +1,573 @@
+//! Test vectors for other implementations: every named function of sylva
+//! evaluated on hand-made, extreme and seeded inputs, written as JSON
+//! (`spec/vectors/`, format in `spec/oracle.md`).
+
+use crate::lighting::{gl_vertex_color, Light, Material, Terms};
+use crate::rng::Pcg32;
+use crate::section1::{c1_nearer_than_sz, c2_same_idcolor, c3_outside_sz, idcolor_from_index};
+use crate::section2::{
+    e1_transparency, e2_kajiya_brightness, e3_diffuse, e4_specular, e5_brightness,
+    e6_sample_radiance, e7_light_reaching, t1_tangent, TexelBox,
+};
+use crate::section3::{v1_sort, Sample};
+use alloc::format;
+use alloc::string::{String, ToString};
+use alloc::vec::Vec;
+use core::fmt::Write as _;
+use glam::{Vec3, Vec4};
+
+/// A JSON number for an f32 (shortest round-trip decimal), or a string for
+/// NaN and infinities, which JSON cannot hold.
+pub fn num(x: f32) -> String {
+    if x.is_nan() {
+        String::from("\"NaN\"")
+    } else if x.is_infinite() {
+        String::from(if x > 0.0 { "\"inf\"" } else { "\"-inf\"" })
+    } else {
+        format!("{x:?}")
+    }
+}
+
+fn bits(x: f32) -> String {
+    format!("\"0x{:08x}\"", x.to_bits())
+}
+
+fn v3(v: Vec3) -> String {
+    format!("[{}, {}, {}]", num(v.x), num(v.y), num(v.z))
+}
+
+fn v4(v: Vec4) -> String {
+    format!("[{}, {}, {}, {}]", num(v.x), num(v.y), num(v.z), num(v.w))
+}
+
+fn list(xs: &[f32]) -> String {
+    let parts: Vec<String> = xs.iter().map(|x| num(*x)).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+struct File {
+    item: &'static str,
+    function: &'static str,
+    formula: &'static str,
+    tolerance: &'static str,
+    cases: Vec<(String, String, String)>, // name, inputs (JSON object body), output JSON
+}
+
+impl File {
+    fn render(&self) -> String {
+        let mut s = String::from("{\n");
+        let _ = writeln!(s, "  \"item\": \"{}\",", self.item);
+        let _ = writeln!(s, "  \"function\": \"{}\",", self.function);
+        let _ = writeln!(s, "  \"formula\": \"{}\",", self.formula);
+        let _ = writeln!(s, "  \"tolerance\": {},", self.tolerance);
+        s.push_str("  \"cases\": [\n");
+        for (i, (name, inputs, output)) in self.cases.iter().enumerate() {
+            let _ = write!(
+                s,
+                "    {{\"name\": \"{name}\", \"inputs\": {{{inputs}}}, \"output\": {output}}}"
+            );
+            s.push_str(if i + 1 < self.cases.len() {
+                ",\n"
+            } else {
+                "\n"
+            });
+        }
+        s.push_str("  ]\n}\n");
+        s
+    }
+}
+
+fn f32_out(x: f32) -> String {
+    format!("{{\"value\": {}, \"bits\": {}}}", num(x), bits(x))
+}
+
+/// Every vector file: `(file name, JSON text)`, in a fixed order.
+pub fn all() -> Vec<(String, String)> {
+    let mut files: Vec<(&str, File)> = Vec::new();
+    let mut rng = Pcg32::new(2026, 7);
+
+    // PCG32.
+    let mut f = File {
+        item: "determinism: PCG32",
+        function: "rng::Pcg32::new(initstate, initseq).next_u32()",
+        formula: "pcg32_srandom_r / pcg32_random_r (minimal C edition)",
+        tolerance: "{\"kind\": \"exact\"}",
+        cases: Vec::new(),
+    };
+    for (state, seq) in [(42u64, 54u64), (0, 54), (1, 54), (u64::MAX, 54), (7, 0)] {
+        let mut r = Pcg32::new(state, seq);
+        let outs: Vec<String> = (0..8).map(|_| r.next_u32().to_string()).collect();
+        f.cases.push((
+            format!("seed {state} stream {seq}"),
+            format!("\"initstate\": \"{state}\", \"initseq\": \"{seq}\", \"count\": 8"),
+            format!("[{}]", outs.join(", ")),
+        ));
+    }
+    files.push(("pcg32.json", f));
+
+    // IDcolor (A1).
+    let mut f = File {
+        item: "A1",
+        function: "section1::idcolor_from_index",
+        formula: "RGB of index + 1, R high; index >= 2^24 - 1 is an error",
+        tolerance: "{\"kind\": \"exact\"}",
+        cases: Vec::new(),
+    };
+    for i in [
+        0usize,
+        1,
+        254,
+        255,
+        256,
+        65_535,
+        65_536,
+        0x12_3455,
+        (1 << 24) - 2,
+        (1 << 24) - 1,
+    ] {
+        let out = match idcolor_from_index(i) {
+            Ok(c) => format!("[{}, {}, {}]", c[0], c[1], c[2]),
+            Err(_) => String::from("\"error: too many triangles\""),
+        };
+        f.cases
+            .push((format!("index {i}"), format!("\"index\": {i}"), out));
+    }
+    files.push(("idcolor.json", f));
+
+    // C1–C3.
+    let mut f = File {
+        item: "C1",
+        function: "section1::c1_nearer_than_sz",
+        formula: "depth1 < depth2",
+        tolerance: "{\"kind\": \"exact\"}",
+        cases: Vec::new(),
+    };
+    for (a, b) in [
+        (0.3f32, 0.5f32),
+        (0.5, 0.5),
+        (0.6, 0.5),
+        (0.999_999, 1.0),
+        (0.0, 0.0),
+        (f32::from_bits(0x3f00_0000), f32::from_bits(0x3f00_0001)),
+    ] {
+        f.cases.push((
+            format!("{a} vs {b}"),
+            format!("\"depth1\": {}, \"depth2\": {}", num(a), num(b)),
+            c1_nearer_than_sz(a, b).to_string(),
+        ));
+    }
+    files.push(("c1.json", f));
+    let mut f = File {
+        item: "C2",
+        function: "section1::c2_same_idcolor",
+        formula: "IDcolor1 = IDcolor2",
+        tolerance: "{\"kind\": \"exact\"}",
+        cases: Vec::new(),
+    };
+    for (a, b) in [
+        (7u32, 7u32),
+        (7, 8),
+        (0, 0),
+        (0xFF_FFFF, 0xFF_FFFF),
+        (0xFF_FFFF, 0xFF_FFFE),
+    ] {
+        f.cases.push((
+            format!("{a} vs {b}"),
+            format!("\"id1\": {a}, \"id2\": {b}"),
+            c2_same_idcolor(a, b).to_string(),
+        ));
+    }
+    files.push(("c2.json", f));
+    let mut f = File {
+        item: "C3",
+        function: "section1::c3_outside_sz",
+        formula: "not (0 <= x < W and 0 <= y < H)",
+        tolerance: "{\"kind\": \"exact\"}",
+        cases: Vec::new(),
+    };
+    for (x, y) in [
+        (0.0f64, 0.0f64),
+        (63.999, 63.999),
+        (64.0, 10.0),
+        (10.0, 64.0),
+        (-1e-9, 10.0),
+        (32.0, -0.0),
+    ] {
+        f.cases.push((
+            format!("({x}, {y}) in 64x64"),
+            format!("\"x_w\": {x:?}, \"y_w\": {y:?}, \"width\": 64, \"height\": 64"),
+            c3_outside_sz(x, y, 64, 64).to_string(),
+        ));
+    }
+    files.push(("c3.json", f));
+
+    // E1.
+    let mut f = File {
+        item: "E1",
+        function: "section2::e1_transparency",
+        formula: "T = exp(-r * sum(rho))",
+        tolerance: "{\"kind\": \"ulp\", \"value\": 4}",
+        cases: Vec::new(),
+    };
+    let mut e1 = |name: &str, r: f32, rho: &[f32]| {
+        f.cases.push((
+            name.to_string(),
+            format!("\"r\": {}, \"rho\": {}", num(r), list(rho)),
+            f32_out(e1_transparency(r, rho)),
+        ))
+    };
+    e1("by hand", 2.0, &[0.1, 0.2, 0.3]);
+    e1("empty", 2.0, &[]);
+    e1("rho huge underflows to 0", 40.0, &[1e30]);
+    e1("r = 0", 0.0, &[5.0, 5.0]);
+    let rs: Vec<f32> = (0..6).map(|_| rng.range(0.0, 1.0)).collect();
+    e1("seeded", 3.0, &rs);
+    files.push(("e1.json", f));
+
+    // E2.
+    let mut f = File {
+        item: "E2",
+        function: "section2::e2_kajiya_brightness",
+        formula: "B = sum_d exp(-r sum_{u<=d} rho(u)) * IPsi(d) * rho(d)",
+        tolerance: "{\"kind\": \"ulp\", \"value\": 16}",
+        cases: Vec::new(),
+    };
+    for (name, r, s) in [
+        (
+            "by hand",
+            1.0f32,
+            alloc::vec![(0.5f32, 2.0f32), (0.25, 4.0)],
+        ),
+        (
+            "seeded",
+            2.0,
+            (0..5)
+                .map(|_| (rng.range(0.0, 1.0), rng.range(0.0, 3.0)))
+                .collect(),
+        ),
+    ] {
+        let inputs: Vec<String> = s
+            .iter()
+            .map(|(a, b)| format!("[{}, {}]", num(*a), num(*b)))
+            .collect();
+        f.cases.push((
+            name.to_string(),
+            format!(
+                "\"r\": {}, \"samples_rho_ipsi\": [{}]",
+                num(r),
+                inputs.join(", ")
+            ),
+            f32_out(e2_kajiya_brightness(r, &s)),
+        ));
+    }
+    files.push(("e2.json", f));
+
+    // E3, E4.
+    let at = |deg: f32| {
+        Vec3::new(
+            crate::math::cos(crate::math::radians(deg)),
+            crate::math::sin(crate::math::radians(deg)),
+            0.0,
+        )
+    };
+    let mut f = File {
+        item: "E3",
+        function: "section2::e3_diffuse",
+        formula: "Psi_d = Kd * sin(t, l), sin = clamp(|t x l|, 0, 1)",
+        tolerance: "{\"kind\": \"ulp\", \"value\": 4}",
+        cases: Vec::new(),
+    };
+    for (name, kd, t, l) in [
+        ("30 degrees", 0.8f32, Vec3::X, at(30.0)),
+        ("t parallel to l", 0.8, Vec3::X, Vec3::X),
+        ("zero tangent", 0.7, Vec3::ZERO, Vec3::Y),
+        (
+            "seeded",
+            0.9,
+            at(rng.range(0.0, 360.0)),
+            at(rng.range(0.0, 360.0)),
+        ),
+    ] {
+        f.cases.push((
+            name.to_string(),
+            format!("\"kd\": {}, \"t\": {}, \"l\": {}", num(kd), v3(t), v3(l)),
+            f32_out(e3_diffuse(kd, t, l)),
+        ));
+    }
+    files.push(("e3.json", f));
+    let mut f = File { item: "E4", function: "section2::e4_specular", formula: "Psi_s = Ks * clamp(cos(t,l) cos(t,e) + sin(t,l) sin(t,e), 0, 1)^n; l toward the light, e from the eye (A9); 0^0 = 1", tolerance: "{\"kind\": \"ulp\", \"value\": 64}", cases: Vec::new() };
+    for (name, ks, t, l, e, n) in [
+        (
+            "60 and 30 degrees, n = 2",
+            0.5f32,
+            Vec3::X,
+            at(60.0),
+            at(30.0),
+            2.0f32,
+        ),
+        ("highlight", 0.5, Vec3::X, at(40.0), at(40.0), 10.0),
+        (
+            "negative base clamps to 0",
+            0.5,
+            Vec3::X,
+            at(150.0),
+            at(30.0),
+            2.5,
+        ),
+        ("n = 0", 0.3, Vec3::X, at(150.0), at(30.0), 0.0),
+        ("n huge", 0.3, Vec3::X, at(60.0), at(30.0), 1e6),
+        (
+            "seeded",
+            0.2,
+            at(rng.range(0.0, 360.0)),
+            at(rng.range(0.0, 360.0)),
+            at(rng.range(0.0, 360.0)),
+            24.0,
+        ),
+    ] {
+        f.cases.push((
+            name.to_string(),
+            format!(
+                "\"ks\": {}, \"t\": {}, \"l\": {}, \"e\": {}, \"n\": {}",
+                num(ks),
+                v3(t),
+                v3(l),
+                v3(e),
+                num(n)
+            ),
+            f32_out(e4_specular(ks, t, l, e, n)),
+        ));
+    }
+    files.push(("e4.json", f));
+
+    // E5, E6, E7.
+    let mut f = File {
+        item: "E5",
+        function: "section2::e5_brightness",
+        formula: "Br = sum_p exp(-gamma sum_{s<=p} rho(s)) * Ir(p)",
+        tolerance: "{\"kind\": \"ulp\", \"value\": 16}",
+        cases: Vec::new(),
+    };
+    for (name, g, s) in [
+        ("by hand", 1.0f32, alloc::vec![(1.0f32, 1.0f32), (1.0, 1.0)]),
+        (
+            "seeded",
+            0.5,
+            (0..5)
+                .map(|_| (rng.range(0.0, 2.0), rng.range(0.0, 1.0)))
+                .collect(),
+        ),
+    ] {
+        let inputs: Vec<String> = s
+            .iter()
+            .map(|(a, b)| format!("[{}, {}]", num(*a), num(*b)))
+            .collect();
+        f.cases.push((
+            name.to_string(),
+            format!(
+                "\"gamma\": {}, \"samples_rho_ir\": [{}]",
+                num(g),
+                inputs.join(", ")
+            ),
+            f32_out(e5_brightness(g, &s)),
+        ));
+    }
+    files.push(("e5.json", f));
+    let mut f = File {
+        item: "E6",
+        function: "section2::e6_sample_radiance",
+        formula:
+            "Ir = rho * I * (Psi_d + Psi_s) + Ia * Ka (literal: ambient not weighted by rho, A8)",
+        tolerance: "{\"kind\": \"ulp\", \"value\": 2}",
+        cases: Vec::new(),
+    };
+    for (name, a) in [
+        ("by hand", [0.5f32, 2.0, 0.3, 0.1, 0.2, 0.5]),
+        ("empty sample", [0.0, 1.0, 0.5, 0.5, 0.3, 0.8]),
+    ] {
+        f.cases.push((
+            name.to_string(),
+            format!(
+                "\"rho\": {}, \"i\": {}, \"psi_d\": {}, \"psi_s\": {}, \"ia\": {}, \"ka\": {}",
+                num(a[0]),
+                num(a[1]),
+                num(a[2]),
+                num(a[3]),
+                num(a[4]),
+                num(a[5])
+            ),
+            f32_out(e6_sample_radiance(a[0], a[1], a[2], a[3], a[4], a[5])),
+        ));
+    }
+    files.push(("e6.json", f));
+    let mut f = File {
+        item: "E7",
+        function: "section2::e7_light_reaching",
+        formula: "I = I0 exp(-gamma [sum own + sum_k sum others_k])",
+        tolerance: "{\"kind\": \"ulp\", \"value\": 16}",
+        cases: Vec::new(),
+    };
+    let own = [0.2f32, 0.2];
+    let o1 = [0.6f32];
+    let o2 = [0.4f32, 0.6];
+    f.cases.push((
+        "by hand".into(),
+        format!(
+            "\"i0\": 2.0, \"gamma\": 0.5, \"own\": {}, \"others\": [{}, {}]",
+            list(&own),
+            list(&o1),
+            list(&o2)
+        ),
+        f32_out(e7_light_reaching(2.0, 0.5, &own, &[&o1, &o2])),
+    ));
+    f.cases.push((
+        "no texels".into(),
+        "\"i0\": 1.0, \"gamma\": 3.0, \"own\": [], \"others\": []".into(),
+        f32_out(e7_light_reaching(1.0, 3.0, &[], &[])),
+    ));
+    files.push(("e7.json", f));
+
+    // T1 and the trilinear map (A12).
+    let b = crate::scenes::twig_box(
+        Vec3::new(-0.4, 1.0, 0.1),
+        Vec3::new(0.5, 1.3, -0.2),
+        0.15,
+        0.7,
+        0,
+    );
+    let corners: Vec<String> = b.corners.iter().map(|c| v3(*c)).collect();
+    let corners = format!("[{}]", corners.join(", "));
+    let mut f = File {
+        item: "T1",
+        function: "section2::t1_tangent",
+        formula: "t = normalize(world(p_c + t_T) - world(p_c)); zero when equal",
+        tolerance: "{\"kind\": \"absolute\", \"value\": 1e-6}",
+        cases: Vec::new(),
+    };
+    for (name, pc, tt) in [
+        ("stretched box", Vec3::splat(0.25), Vec3::new(0.1, 0.1, 0.0)),
+        ("zero tangent", Vec3::splat(0.5), Vec3::ZERO),
+        (
+            "seeded",
+            Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()),
+            Vec3::new(0.02, -0.01, 0.03),
+        ),
+    ] {
+        f.cases.push((
+            name.to_string(),
+            format!(
+                "\"corners\": {corners}, \"p_c\": {}, \"t_T\": {}",
+                v3(pc),
+                v3(tt)
+            ),
+            v3(t1_tangent(&b, pc, tt)),
+        ));
+    }
+    files.push(("t1.json", f));
+    let mut f = File { item: "A12", function: "section2::TexelBox::world_from_texel / texel_from_world", formula: "trilinear map of 8 corners (corner i = image of (i&1, i>>1&1, i>>2&1)); inverse by Newton from (0.5, 0.5, 0.5), <= 12 steps, step < 1e-5; null = outside", tolerance: "{\"kind\": \"absolute\", \"world\": 1e-6, \"reference\": 1e-4}", cases: Vec::new() };
+    for k in 0..6 {
+        let q = if k == 0 {
+            Vec3::splat(0.5)
+        } else {
+            Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32())
+        };
+        let p = b.world_from_texel(q);
+        let back = b.texel_from_world(p).map_or(String::from("null"), v3);
+        f.cases.push((
+            format!("point {k}"),
+            format!("\"corners\": {corners}, \"reference\": {}", v3(q)),
+            format!("{{\"world\": {}, \"inverse_of_world\": {back}}}", v3(p)),
+        ));
+    }
+    let mut folded = TexelBox {
+        corners: b.corners,
+        grid: 0,
+    };
+    folded.corners.swap(0, 1);
+    folded.corners.swap(2, 3);
+    folded.corners.swap(4, 5);
+    folded.corners.swap(6, 7);
+    let fc: Vec<String> = folded.corners.iter().map(|c| v3(*c)).collect();
+    let p = b.world_from_texel(Vec3::splat(0.5));
+    f.cases.push((
+        "folded box is outside".into(),
+        format!("\"corners\": [{}], \"world\": {}", fc.join(", "), v3(p)),
+        folded.texel_from_world(p).map_or(String::from("null"), v3),
+    ));
+    files.push(("trilinear.json", f));
+
+    // V1 sort (A15).
+    let mut f = File {
+        item: "V1",
+        function: "section3::v1_sort",
+        formula: "sort by t, then box index, then sample index",
+        tolerance: "{\"kind\": \"exact\"}",
+        cases: Vec::new(),
+    };
+    let mut samples: Vec<Sample> = (0..12)
+        .map(|k| Sample {
+            t: (rng.next_u32() % 5) as f32 * 0.5,
+            cell: rng.next_u32() % 3,
+            k,
+            alpha: 0.1,
+            color: Vec3::ZERO,
+            level: 0,
+        })
+        .collect();
+    let inputs: Vec<String> = samples
+        .iter()
+        .map(|s| format!("[{}, {}, {}]", num(s.t), s.cell, s.k))
+        .collect();
+    v1_sort(&mut samples);
+    let order: Vec<String> = samples
+        .iter()
+        .map(|s| format!("[{}, {}, {}]", num(s.t), s.cell, s.k))
+        .collect();
+    f.cases.push((
+        "ties at equal distance".into(),
+        format!("\"samples_t_box_index\": [{}]", inputs.join(", ")),
+        format!("[{}]", order.join(", ")),
+    ));
+    files.push(("v1_sort.json", f));
+
+    // GL 1.1 lighting.
+    let mut f = File { item: "A4, A5", function: "lighting::gl_vertex_color", formula: "GL 1.1 2.13.1, one directional light, local viewer off, 0^0 = 1, clamp to [0, 1]; AmbientOnly drops the light's diffuse and specular", tolerance: "{\"kind\": \"absolute\", \"value\": 1e-6}", cases: Vec::new() };
+    let m = Material {
+        ambient: Vec4::new(0.2, 0.3, 0.4, 1.0),
+        diffuse: Vec4::new(0.5, 0.25, 0.1, 0.75),
+        specular: Vec4::new(1.0, 1.0, 1.0, 1.0),
+        emission: Vec4::new(0.01, 0.02, 0.03, 1.0),
+        shininess: 2.0,
+    };
+    let l = Light {
+        scene_ambient: Vec4::new(0.2, 0.2, 0.2, 1.0),
+        ambient: Vec4::new(0.1, 0.1, 0.1, 1.0),
+        diffuse: Vec4::new(1.0, 1.0, 1.0, 1.0),
+        specular: Vec4::new(0.5, 0.5, 0.5, 1.0),
+        to_light: Vec3::new(0.6, 0.0, 0.8),
+    };
+    for (name, n, terms) in [
+        ("full", Vec3::Z, Terms::Full),
+        ("ambient only", Vec3::Z, Terms::AmbientOnly),
+        ("back facing", -Vec3::Z, Terms::Full),
+        ("perpendicular", Vec3::new(0.8, 0.0, -0.6), Terms::Full),
+    ] {
+        let c = gl_vertex_color(n, Vec3::Z, &m, &l, terms);
+        f.cases.push((
+            name.to_string(),
+            format!(
+                "\"n\": {}, \"eye_z\": {}, \"terms\": \"{}\", \"material\": {{\"ambient\": {}, \"diffuse\": {}, \"specular\": {}, \"emission\": {}, \"shininess\": {}}}, \"light\": {{\"scene_ambient\": {}, \"ambient\": {}, \"diffuse\": {}, \"specular\": {}, \"to_light\": {}}}",
+                v3(n), v3(Vec3::Z), if terms == Terms::Full { "full" } else { "ambient-only" },
+                v4(m.ambient), v4(m.diffuse), v4(m.specular), v4(m.emission), num(m.shininess),
+                v4(l.scene_ambient), v4(l.ambient), v4(l.diffuse), v4(l.specular), v3(l.to_light)
+            ),
+            v4(c),
+        ));
+    }
+    files.push(("gl_lighting.json", f));
+
+    files
+        .into_iter()
+        .map(|(n, f)| (n.to_string(), f.render()))
+        .collect()
+}
