@@ -624,6 +624,126 @@ pub fn shadow_mask(sc: &ScBuffer, sz: &SzBuffer) -> Vec<u8> {
         .collect()
 }
 
+/// How the shadow mask is made (setting `shadow-mode`; P7's ground truth and
+/// the accuracy it buys).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShadowMode {
+    /// The paper: C1 ∨ C2 ∨ C3 at the one SZ texel (binary mask).
+    Sz,
+    /// Percentage-closer filtering (Reeves, Salesin, Cook 1987, the paper's
+    /// ref. [16]): C1 ∨ C2 ∨ C3 at each of the `k × k` texels around the
+    /// projection; the mask is the shadowed fraction (`k` odd).
+    Pcf(u32),
+    /// Ground truth: a ray from the point toward the sun against every
+    /// triangle (alpha-tested surfaces let it through where clear), through
+    /// a BSP; the point's own triangle is skipped.
+    Exact,
+}
+
+/// The shadow mask by `mode` (for `Sz` the same as [`shadow_mask`]).
+pub fn shadow_mask_with(scene: &Scene, sc: &ScBuffer, sz: &SzBuffer, mode: ShadowMode) -> Vec<u8> {
+    match mode {
+        ShadowMode::Sz => shadow_mask(sc, sz),
+        ShadowMode::Pcf(k) => {
+            let r = (k / 2) as i64;
+            let vp = sz.viewport;
+            (0..sc.position.len())
+                .map(|i| {
+                    let id1 = id_at(&sc.ids, i);
+                    if id1 == 0 {
+                        return 0;
+                    }
+                    let (x_w, y_w, z_w) =
+                        gl::window_from_clip(sz.clip_from_world * sc.position[i].extend(1.0), vp);
+                    let (cx, cy) = (math::floor64(x_w) as i64, math::floor64(y_w) as i64);
+                    let mut shadowed = 0u32;
+                    for dy in -r..=r {
+                        for dx in -r..=r {
+                            let (x, y) = (cx + dx, cy + dy);
+                            let outside = x < 0
+                                || y < 0
+                                || x >= vp.width as i64
+                                || y >= vp.height as i64
+                                || x_w.is_nan();
+                            if outside {
+                                continue; // C3
+                            }
+                            let j = gl::image_index(x as u32, y as u32, vp);
+                            if !(c1_nearer_than_sz(z_w as f32, sz.depth[j])
+                                || c2_same_idcolor(id1, id_at(&sz.ids, j)))
+                            {
+                                shadowed += 1;
+                            }
+                        }
+                    }
+                    to_u8(shadowed as f32 / ((2 * r + 1) * (2 * r + 1)) as f32)
+                })
+                .collect()
+        }
+        ShadowMode::Exact => {
+            let m = &scene.mesh;
+            let boxes: Vec<crate::bsp::Aabb> = m
+                .triangles
+                .iter()
+                .map(|t| {
+                    crate::bsp::Aabb::of(&[
+                        m.positions[t.v[0] as usize],
+                        m.positions[t.v[1] as usize],
+                        m.positions[t.v[2] as usize],
+                    ])
+                })
+                .collect();
+            let bsp = crate::bsp::Bsp::build(&boxes);
+            let l = scene.light.to_light;
+            (0..sc.position.len())
+                .map(|i| {
+                    let id1 = id_at(&sc.ids, i);
+                    if id1 == 0 {
+                        return 0;
+                    }
+                    let p = sc.position[i];
+                    let own = (id1 - 1) as usize;
+                    let mut hit = false;
+                    bsp.traverse(p, l, 0.0, f32::INFINITY, &mut |prims, _, _| {
+                        for &t in prims {
+                            let t = t as usize;
+                            if t == own {
+                                continue;
+                            }
+                            let tri = &m.triangles[t];
+                            let pos = |k: usize| m.positions[tri.v[k] as usize];
+                            if let Some((_, u, v)) =
+                                crate::section2::ray_triangle(p, l, pos(0), pos(1), pos(2))
+                            {
+                                let surf = &scene.surfaces[tri.surface as usize];
+                                let opaque = match (surf.alpha_test, surf.texture) {
+                                    (true, Some(tx)) => {
+                                        let uv = m.uvs[tri.v[0] as usize] * (1.0 - u - v)
+                                            + m.uvs[tri.v[1] as usize] * u
+                                            + m.uvs[tri.v[2] as usize] * v;
+                                        scene.textures[tx].sample(uv.x, uv.y).w > ALPHA_TEST_REF
+                                    }
+                                    _ => true,
+                                };
+                                if opaque {
+                                    hit = true;
+                                    return crate::bsp::Visit::Stop;
+                                }
+                            }
+                        }
+                        crate::bsp::Visit::Continue
+                    });
+                    if hit {
+                        255
+                    } else {
+                        0
+                    }
+                })
+                .collect()
+        }
+    }
+}
+
 /// Paper S5 (§1.2 step 5, Fig. 5): B drawn over A through the shadow mask with
 /// tiny-skia (`BlendMode::SourceOver` of the opaque B, nearest filtering): a pixel takes B's
 /// colour where the mask is 255 and keeps A's where it is 0.
@@ -660,7 +780,19 @@ pub fn composite_float(a: &Image, b: &Image, mask: &[u8]) -> Image {
             .iter()
             .zip(&b.rgb)
             .zip(mask)
-            .map(|((ca, cb), m)| if *m != 0 { *cb } else { *ca })
+            .map(|((ca, cb), m)| match *m {
+                0 => *ca,
+                255 => *cb,
+                // A soft (PCF) mask blends: B·m + A·(1 − m).
+                m => {
+                    let t = m as f32 / 255.0;
+                    [
+                        ca[0] + (cb[0] - ca[0]) * t,
+                        ca[1] + (cb[1] - ca[1]) * t,
+                        ca[2] + (cb[2] - ca[2]) * t,
+                    ]
+                }
+            })
             .collect(),
     }
 }

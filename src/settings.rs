@@ -56,10 +56,12 @@ pub struct Settings {
     pub light_grid: u32,
     /// §4: a tree covering less than this fraction of the image height is far (`far-fraction`, (0, 1]).
     pub far_fraction: f32,
+    /// §1: how the shadow mask is made (`shadow-mode`: `sz`, `pcf` or `exact`; `pcf-kernel` odd 1..=15).
+    pub shadow_mode: crate::section1::ShadowMode,
 }
 
 /// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 21] = [
+pub const KEYS: [&str; 23] = [
     "width",
     "height",
     "seed",
@@ -81,6 +83,8 @@ pub const KEYS: [&str; 21] = [
     "level-bias",
     "light-grid",
     "far-fraction",
+    "shadow-mode",
+    "pcf-kernel",
 ];
 
 impl Default for Settings {
@@ -104,6 +108,7 @@ impl Default for Settings {
             level_bias: 0.0,
             light_grid: 6,
             far_fraction: crate::landscape::DEFAULT_FAR_FRACTION,
+            shadow_mode: crate::section1::ShadowMode::Sz,
         }
     }
 }
@@ -234,6 +239,25 @@ impl Settings {
                 self.level_bias = v;
             }
             "light-grid" => self.light_grid = parse_int(key, value, 1, 32)?,
+            "shadow-mode" => {
+                use crate::section1::ShadowMode;
+                self.shadow_mode = match value {
+                    "sz" => ShadowMode::Sz,
+                    "pcf" => ShadowMode::Pcf(match self.shadow_mode {
+                        ShadowMode::Pcf(k) => k,
+                        _ => 3,
+                    }),
+                    "exact" => ShadowMode::Exact,
+                    _ => return Err(bad(key, value, "must be 'sz', 'pcf' or 'exact'")),
+                }
+            }
+            "pcf-kernel" => {
+                let k = parse_int(key, value, 1, 15)?;
+                if k % 2 == 0 {
+                    return Err(bad(key, value, "must be odd"));
+                }
+                self.shadow_mode = crate::section1::ShadowMode::Pcf(k);
+            }
             "far-fraction" => {
                 let v = parse_finite(key, value)?;
                 if !(v > 0.0 && v <= 1.0) {
@@ -278,6 +302,21 @@ impl Settings {
             ("level-bias", format!("{}", self.level_bias)),
             ("light-grid", self.light_grid.to_string()),
             ("far-fraction", format!("{}", self.far_fraction)),
+            (
+                "shadow-mode",
+                String::from(match self.shadow_mode {
+                    crate::section1::ShadowMode::Sz => "sz",
+                    crate::section1::ShadowMode::Pcf(_) => "pcf",
+                    crate::section1::ShadowMode::Exact => "exact",
+                }),
+            ),
+            (
+                "pcf-kernel",
+                match self.shadow_mode {
+                    crate::section1::ShadowMode::Pcf(k) => k.to_string(),
+                    _ => String::from("1"),
+                },
+            ),
         ]
     }
 }

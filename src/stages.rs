@@ -214,7 +214,7 @@ pub fn render_section1(
     out.push(image_stage("b", &b));
     progress("b");
 
-    let mask = section1::shadow_mask(&sc, &sz);
+    let mask = section1::shadow_mask_with(scene, &sc, &sz, settings.shadow_mode);
     out.push(Stage {
         name: "shadow-mask",
         width: vp.width,

@@ -232,3 +232,60 @@ fn bench_reports_stages_counts_and_memory() {
         );
     }
 }
+
+/// `sylva tradeoff`: a sweep writes its CSV (one row per value, the
+/// reference stated), its SVG plot, its images and the index page.
+#[test]
+fn tradeoff_writes_csv_plot_images_and_index() {
+    let dir = temp_dir("tradeoff");
+    let o = sylva(&[
+        "tradeoff",
+        "needle-bundle",
+        "--knob",
+        "step",
+        "--values",
+        "1,0.5",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "width=40",
+        "--set",
+        "height=30",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.join("texel-step/sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs"
+    );
+    assert!(
+        lines[1].starts_with("1,") && lines[2].starts_with("0.5,"),
+        "{csv}"
+    );
+    assert!(lines[3].starts_with("# reference: step=0.0625"), "{csv}");
+    // The finer step is nearer the reference.
+    let rmse = |l: &str| l.split(',').nth(2).unwrap().parse::<f64>().unwrap();
+    assert!(rmse(lines[2]) < rmse(lines[1]), "{csv}");
+    assert!(std::fs::read_to_string(dir.join("texel-step/plot.svg"))
+        .unwrap()
+        .starts_with("<svg"));
+    for f in [
+        "texel-step/final-1.png",
+        "texel-step/final-0.5.png",
+        "texel-step/reference.png",
+        "index.html",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let bad = sylva(&[
+        "tradeoff",
+        "needle-bundle",
+        "--knob",
+        "colour",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("no sweep"));
+}

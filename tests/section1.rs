@@ -779,3 +779,46 @@ fn bad_scenes_are_errors() {
     s.mesh.triangles[0].v[0] = 99;
     assert!(s.validate().is_err());
 }
+
+/// P7's ground truth: the exact ray-cast shadow mode matches the closed-form
+/// shadow at every ground pixel but those within 1/64 pixel of an edge, with
+/// no band at all around the outline or the seam (the SZ-buffer needs two
+/// texels); PCF agrees with the binary test where a whole 3×3 neighbourhood
+/// agrees, and is fractional only near shadow edges.
+#[test]
+fn exact_and_pcf_shadow_modes() {
+    let occ = [occluder(1.0)];
+    let scene = ground_scene(2.0, &occ, -110.0, 60.0, oblique_camera());
+    let vp = Viewport {
+        width: 96,
+        height: 72,
+    };
+    let sz = s1_sz_buffer(&scene, 256).unwrap();
+    let sc = s2_sc_buffer(&scene, vp).unwrap();
+    let exact = shadow_mask_with(&scene, &sc, &sz, ShadowMode::Exact);
+    let (mut shadowed, mut checked) = (0, 0);
+    for g in ground_pixels(&scene, vp, &occ) {
+        assert_eq!(
+            exact[g.index] == 255,
+            g.shadowed,
+            "pixel {} margin {}",
+            g.index,
+            g.margin
+        );
+        checked += 1;
+        if g.shadowed {
+            shadowed += 1;
+        }
+    }
+    assert!(checked > 1800 && shadowed > 50, "{checked} {shadowed}");
+    let binary = shadow_mask(&sc, &sz);
+    let pcf = shadow_mask_with(&scene, &sc, &sz, ShadowMode::Pcf(3));
+    let soft = pcf.iter().filter(|m| **m != 0 && **m != 255).count();
+    assert!(soft > 0, "PCF softens some edge pixels");
+    let agree = pcf.iter().zip(&binary).filter(|(p, b)| *p == *b).count();
+    assert!(
+        agree as f32 > 0.9 * pcf.len() as f32,
+        "PCF agrees away from edges: {agree} of {}",
+        pcf.len()
+    );
+}

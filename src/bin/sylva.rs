@@ -1,5 +1,7 @@
 //! The `sylva` command line: list, render, export and benchmark the built-in scenes.
 
+mod tradeoff;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -17,10 +19,11 @@ const USAGE: &str = "usage:
   sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...
   sylva compare REFERENCE CANDIDATE [--method exact|threshold|ulp|position|fuzzy]
         [--threshold T] [--max-failing N|P%] [--ulps N] [--radius R] [--mask FILE.png]
-  sylva vectors [--out DIR]";
+  sylva vectors [--out DIR]
+  sylva tradeoff (SCENE --knob KNOB [--values a,b,c] | --all) [--out DIR] [--set KEY=VALUE]...";
 
 /// A command-line mistake or a refused input: message and exit code 2.
-struct Usage(String);
+pub(crate) struct Usage(pub(crate) String);
 
 impl From<Error> for Usage {
     fn from(e: Error) -> Self {
@@ -115,7 +118,7 @@ fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usa
 /// Build and render one scene by its technique, calling `progress(stage)` as
 /// each stage is done; returns the polygon part of the scene, the stages and
 /// the seconds the scene took to build.
-fn render_scene(
+pub(crate) fn render_scene(
     name: &str,
     settings: &Settings,
     progress: &mut dyn FnMut(&'static str),
@@ -381,6 +384,89 @@ fn compare(args: &[String]) -> Result<bool, Usage> {
     Ok(ok)
 }
 
+fn tradeoff_cmd(args: &[String]) -> Result<(), Usage> {
+    let (mut all, mut scene, mut knob, mut values, mut out, mut extra) = (
+        false,
+        None::<String>,
+        None::<String>,
+        None::<Vec<String>>,
+        PathBuf::from("tradeoffs"),
+        Vec::new(),
+    );
+    let mut i = 0;
+    let value = |i: usize, flag: &str| -> Result<String, Usage> {
+        args.get(i + 1)
+            .cloned()
+            .ok_or_else(|| Usage(format!("{flag} needs a value")))
+    };
+    while i < args.len() {
+        let a = args[i].as_str();
+        match a {
+            "--all" => all = true,
+            "--knob" => {
+                knob = Some(value(i, a)?);
+                i += 1;
+            }
+            "--values" => {
+                values = Some(value(i, a)?.split(',').map(|s| s.to_string()).collect());
+                i += 1;
+            }
+            "--out" => {
+                out = PathBuf::from(value(i, a)?);
+                i += 1;
+            }
+            "--set" => {
+                let kv = value(i, a)?;
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or_else(|| Usage(format!("--set wants KEY=VALUE, got '{kv}'")))?;
+                extra.push((k.to_string(), v.to_string()));
+                i += 1;
+            }
+            _ if a.starts_with('-') => return Err(Usage(format!("unknown option '{a}'"))),
+            _ => scene = Some(a.to_string()),
+        }
+        i += 1;
+    }
+    let sweeps = tradeoff::sweeps();
+    let chosen: Vec<&tradeoff::Sweep> = if all {
+        sweeps.iter().collect()
+    } else {
+        let (scene, knob) = (
+            scene
+                .ok_or_else(|| Usage(String::from("tradeoff wants SCENE --knob KNOB or --all")))?,
+            knob.ok_or_else(|| Usage(String::from("tradeoff wants --knob KNOB")))?,
+        );
+        let found: Vec<&tradeoff::Sweep> = sweeps
+            .iter()
+            .filter(|s| s.scene == scene && s.knob == knob)
+            .collect();
+        if found.is_empty() {
+            let known: Vec<String> = sweeps
+                .iter()
+                .map(|s| format!("{} --knob {}", s.scene, s.knob))
+                .collect();
+            return Err(Usage(format!(
+                "no sweep for {scene} --knob {knob}; there are: {}",
+                known.join(", ")
+            )));
+        }
+        found
+    };
+    let mut done = Vec::new();
+    for sw in chosen {
+        eprintln!("sylva: tradeoff {} ({} on {})", sw.id, sw.knob, sw.scene);
+        let vals = if all { None } else { values.clone() };
+        let rows = tradeoff::run_sweep(sw, vals.clone(), &extra, &out)?;
+        let _ = rows;
+        done.push((sw, vals.unwrap_or_else(|| sw.values.clone())));
+    }
+    std::fs::write(out.join("index.html"), tradeoff::index_html(&done))
+        .map_err(|e| Usage(format!("{e}")))?;
+    eprintln!("sylva: wrote {}", out.join("index.html").display());
+    Ok(())
+}
+
 fn run(args: &[String]) -> Result<(), Usage> {
     match args.first().map(String::as_str) {
         Some("scenes") if args.len() == 1 => {
@@ -392,6 +478,7 @@ fn run(args: &[String]) -> Result<(), Usage> {
         Some("render") => render(&args[1..]),
         Some("export") => export(&args[1..]),
         Some("bench") => bench(&args[1..]),
+        Some("tradeoff") => tradeoff_cmd(&args[1..]),
         Some("vectors") => {
             let out = match args.get(1).map(String::as_str) {
                 None => PathBuf::from("vectors"),
