@@ -25,6 +25,8 @@ pub enum Error {
     Degenerate(String),
     /// A species preset is malformed or out of range (the message names preset, line and key).
     BadPreset(String),
+    /// A scene file is malformed (the message names the file, the field and why).
+    BadFile(String),
     /// A file could not be read or written (std side).
     Io(String),
 }
@@ -43,6 +45,7 @@ impl fmt::Display for Error {
             ),
             Error::Degenerate(what) => write!(f, "degenerate input: {what}"),
             Error::BadPreset(what) => write!(f, "{what}"),
+            Error::BadFile(what) => write!(f, "{what}"),
             Error::Io(what) => write!(f, "i/o error: {what}"),
         }
     }

@@ -49,6 +49,8 @@ pub mod math;
 pub mod output;
 pub mod rng;
 pub mod scene;
+#[cfg(feature = "std")]
+pub mod scene_file;
 pub mod scenes;
 pub mod section1;
 pub mod section2;

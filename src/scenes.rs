@@ -129,8 +129,31 @@ pub fn default_settings(name: &str) -> Result<Settings, Error> {
     Ok(s)
 }
 
+/// Refuse, before growing anything, a planting whose triangles could exceed
+/// IDcolor capacity (`2^24 − 1`): `count` trees of `species`, each at most
+/// [`weber_penn::triangle_estimate`].
+pub fn check_tree_budget(species: &str, count: u32, s: &Settings) -> Result<(), Error> {
+    let sp = Species::preset(species)?;
+    let est = weber_penn::triangle_estimate(&sp, &s.detail) * count as f64;
+    if est > crate::scene::MAX_TRIANGLES as f64 {
+        return Err(Error::BadSetting {
+            key: String::from("trees"),
+            value: count.to_string(),
+            reason: format!(
+                "{count} trees of {species} could make up to {est:.0} triangles; IDcolors name at most 16777215 (2^24 - 1)"
+            ),
+        });
+    }
+    Ok(())
+}
+
 /// Build a built-in scene by name with the given settings.
 pub fn build(name: &str, settings: &Settings) -> Result<Scene, Error> {
+    match name {
+        "poplars-sunset" => check_tree_budget("lombardy-poplar", settings.trees, settings)?,
+        "broadleaf-1m" => check_tree_budget("quaking-aspen", settings.trees, settings)?,
+        _ => {}
+    }
     match name {
         "broadleaf" => broadleaf(settings),
         "poplars-sunset" => poplars_sunset(settings),
@@ -145,6 +168,9 @@ pub fn build(name: &str, settings: &Settings) -> Result<Scene, Error> {
 
 /// Build a built-in §2 scene (polygons and texel boxes) by name.
 pub fn build_texels(name: &str, settings: &Settings) -> Result<TexelScene, Error> {
+    if name == "pine" {
+        check_tree_budget("small-pine", settings.trees, settings)?;
+    }
     match name {
         "pine" => pine(settings),
         "needle-bundle" => needle_bundle_scene(settings),
@@ -245,14 +271,14 @@ pub fn pine(s: &Settings) -> Result<TexelScene, Error> {
             distance: 0.0,
         });
     }
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(2.0, 3.2, 10.5),
         target: Vec3::new(0.0, 2.9, 0.0),
         up: Vec3::Y,
         fovy_deg: 40.0,
         near: 0.1,
         far: 100.0,
-    };
+    });
     let polygons = b.finish("pine", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
     Ok(TexelScene {
         polygons,
@@ -272,14 +298,14 @@ pub fn needle_bundle_scene(s: &Settings) -> Result<TexelScene, Error> {
         0.3,
         0
     )];
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(0.2, 1.4, 1.6),
         target: Vec3::new(0.0, 1.0, 0.0),
         up: Vec3::Y,
         fovy_deg: 40.0,
         near: 0.05,
         far: 50.0,
-    };
+    });
     let polygons = b.finish(
         "needle-bundle",
         camera,
@@ -547,14 +573,14 @@ impl Builder {
 pub fn broadleaf(s: &Settings) -> Result<Scene, Error> {
     let mut b = Builder::new(s.seed, 30.0);
     b.plant("quaking-aspen", 0, Vec3::ZERO, s)?;
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(3.0, 5.5, 30.0),
         target: Vec3::new(0.0, 7.0, 0.0),
         up: Vec3::Y,
         fovy_deg: 40.0,
         near: 0.5,
         far: 200.0,
-    };
+    });
     Ok(b.finish("broadleaf", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9)))
 }
 
@@ -579,14 +605,14 @@ pub fn poplars_sunset(s: &Settings) -> Result<Scene, Error> {
         specular: Vec4::new(0.3, 0.2, 0.1, 1.0),
         to_light: sun_direction(s.sun_azimuth_deg, s.sun_elevation_deg),
     };
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(-30.0, 6.0, 44.0),
         target: Vec3::new(2.0, 10.0, 0.0),
         up: Vec3::Y,
         fovy_deg: 45.0,
         near: 0.5,
         far: 300.0,
-    };
+    });
     Ok(b.finish("poplars-sunset", camera, light, Vec3::new(0.93, 0.64, 0.47)))
 }
 
@@ -594,14 +620,14 @@ pub fn poplars_sunset(s: &Settings) -> Result<Scene, Error> {
 pub fn willow_sunshine(s: &Settings) -> Result<Scene, Error> {
     let mut b = Builder::new(s.seed, 30.0);
     b.plant("weeping-willow", 0, Vec3::ZERO, s)?;
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(4.0, 4.0, 27.0),
         target: Vec3::new(0.0, 6.5, 0.0),
         up: Vec3::Y,
         fovy_deg: 45.0,
         near: 0.5,
         far: 200.0,
-    };
+    });
     Ok(b.finish(
         "willow-sunshine",
         camera,
@@ -626,14 +652,14 @@ pub fn broadleaf_1m(s: &Settings) -> Result<Scene, Error> {
     // The camera frames the default three rows whatever the count, so
     // scaling runs with fewer trees see the same view.
     let rows = 3.0;
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(0.0, 9.0 + 3.0 * rows, 20.0 + 6.0 * rows),
         target: Vec3::new(0.0, 6.0, -5.0 * (rows - 1.0)),
         up: Vec3::Y,
         fovy_deg: 55.0,
         near: 0.5,
         far: 500.0,
-    };
+    });
     Ok(b.finish(
         "broadleaf-1m",
         camera,
@@ -730,14 +756,14 @@ pub fn forest(s: &Settings) -> Result<VolumeScene, Error> {
         let base = Vec3::new(x, forest_height(x, z), z);
         cells.push(Texcell::new(v, base, volumes[v].size * scale, yaw, slope));
     }
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(0.0, 45.0, 60.0),
         target: Vec3::new(0.0, 0.0, -130.0),
         up: Vec3::Y,
         fovy_deg: 45.0,
         near: 0.5,
         far: 1000.0,
-    };
+    });
     let polygons = b.finish("forest", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
     Ok(VolumeScene {
         polygons,
@@ -779,14 +805,14 @@ pub fn overlap(s: &Settings) -> Result<VolumeScene, Error> {
         Texcell::new(0, Vec3::new(-1.0, 0.0, 0.0), size, 0.0, Vec2::ZERO),
         Texcell::new(1, Vec3::new(1.0, 0.0, 0.0), size, 0.0, Vec2::ZERO),
     ];
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(0.0, 2.0, 14.0),
         target: Vec3::new(0.0, 2.0, 0.0),
         up: Vec3::Y,
         fovy_deg: 35.0,
         near: 0.1,
         far: 100.0,
-    };
+    });
     let polygons = b.finish("overlap", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
     Ok(VolumeScene {
         polygons,
@@ -897,14 +923,14 @@ pub fn landscape_subset(
     with_grass: bool,
 ) -> Result<crate::landscape::Landscape, Error> {
     use crate::landscape::{class, classify, screen_fraction, Landscape};
-    let camera = Camera {
+    let camera = s.camera.unwrap_or(Camera {
         eye: Vec3::new(0.0, 5.0, 42.0),
         target: Vec3::new(0.0, 4.0, 0.0),
         up: Vec3::Y,
         fovy_deg: 45.0,
         near: 0.2,
         far: 1000.0,
-    };
+    });
     let aspect = s.width as f32 / s.height as f32;
     let mut b = Builder::new(s.seed, 1.0);
     b.mesh = Mesh::default();

@@ -58,10 +58,14 @@ pub struct Settings {
     pub far_fraction: f32,
     /// §1: how the shadow mask is made (`shadow-mode`: `sz`, `pcf` or `exact`; `pcf-kernel` odd 1..=15).
     pub shadow_mode: crate::section1::ShadowMode,
+    /// A camera replacing the scene's own (scene files' `camera`); `None` keeps the scene's.
+    pub camera: Option<crate::scene::Camera>,
+    /// Refuse a render whose estimated memory is above this (`memory-limit-mib`, 16..=1048576).
+    pub memory_limit_mib: u32,
 }
 
 /// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 23] = [
+pub const KEYS: [&str; 24] = [
     "width",
     "height",
     "seed",
@@ -85,6 +89,7 @@ pub const KEYS: [&str; 23] = [
     "far-fraction",
     "shadow-mode",
     "pcf-kernel",
+    "memory-limit-mib",
 ];
 
 impl Default for Settings {
@@ -109,6 +114,8 @@ impl Default for Settings {
             light_grid: 6,
             far_fraction: crate::landscape::DEFAULT_FAR_FRACTION,
             shadow_mode: crate::section1::ShadowMode::Sz,
+            camera: None,
+            memory_limit_mib: 8192,
         }
     }
 }
@@ -165,6 +172,31 @@ fn join(v: &[u32]) -> String {
 }
 
 impl Settings {
+    /// A conservative estimate of a render's peak memory in MiB from the
+    /// settings alone (before anything is allocated): about 200 bytes per
+    /// image pixel, 16 per SZ texel, 64 per texel voxel in four variants,
+    /// and 600 MiB for the largest scene's geometry.
+    pub fn memory_estimate_mib(&self) -> f64 {
+        let px = self.width as f64 * self.height as f64 * 200.0;
+        let sz = self.sz_size as f64 * self.sz_size as f64 * 16.0;
+        let tex = (self.texel_resolution as f64).powi(3) * 64.0 * 8.0
+            + (self.volume_resolution as f64).powi(3) * 48.0 * 3.0;
+        (px + sz + tex) / (1024.0 * 1024.0) + 600.0
+    }
+
+    /// Refuse settings whose estimated memory is above `memory-limit-mib`.
+    pub fn check_memory(&self) -> Result<(), Error> {
+        let est = self.memory_estimate_mib();
+        if est > self.memory_limit_mib as f64 {
+            return Err(Error::BadSetting {
+                key: String::from("memory-limit-mib"),
+                value: self.memory_limit_mib.to_string(),
+                reason: format!("this render needs about {est:.0} MiB (image, SZ-buffer, texels); raise the limit or lower the sizes"),
+            });
+        }
+        Ok(())
+    }
+
     /// Set `key` to `value` (both as typed on the command line).
     pub fn apply(&mut self, key: &str, value: &str) -> Result<(), Error> {
         match key {
@@ -258,6 +290,7 @@ impl Settings {
                 }
                 self.shadow_mode = crate::section1::ShadowMode::Pcf(k);
             }
+            "memory-limit-mib" => self.memory_limit_mib = parse_int(key, value, 16, 1 << 20)?,
             "far-fraction" => {
                 let v = parse_finite(key, value)?;
                 if !(v > 0.0 && v <= 1.0) {
@@ -310,6 +343,7 @@ impl Settings {
                     crate::section1::ShadowMode::Exact => "exact",
                 }),
             ),
+            ("memory-limit-mib", self.memory_limit_mib.to_string()),
             (
                 "pcf-kernel",
                 match self.shadow_mode {

@@ -880,6 +880,21 @@ pub fn estimate(species: &Species, detail: &Detail) -> (f64, f64) {
     (stems, leaves)
 }
 
+/// An upper bound of the triangles one tree of `species` makes with `detail`
+/// (every count at its maximum, the most sides and segments of any level).
+pub fn triangle_estimate(species: &Species, detail: &Detail) -> f64 {
+    let (stems, leaves) = estimate(species, detail);
+    let sides = *detail.sides.iter().max().unwrap_or(&3) as f64;
+    let segs = species
+        .level
+        .iter()
+        .map(|l| l.curve_res)
+        .chain(detail.segments.iter().copied())
+        .max()
+        .unwrap_or(1) as f64;
+    stems * 2.0 * sides * segs + 2.0 * leaves
+}
+
 /// Grow one tree of `species` at `origin`, turned by `yaw` radians about `+y`.
 /// `rng` is the tree's own stream: it draws the tree's scale, trunk length
 /// and the seed from which every stem derives its own generator.

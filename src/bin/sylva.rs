@@ -14,7 +14,8 @@ use sylva::Error;
 
 const USAGE: &str = "usage:
   sylva scenes
-  sylva render (SCENE | --all) [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
+  sylva scene show NAME > FILE.json
+  sylva render (SCENE | FILE.json | --all) [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
   sylva export SCENE [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
   sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...
   sylva compare REFERENCE CANDIDATE [--method exact|threshold|ulp|position|fuzzy]
@@ -37,15 +38,21 @@ struct Args {
     /// `(key, value)` pairs from the command line, applied over each scene's defaults.
     sets: Vec<(String, String)>,
     runs: u32,
+    /// Scenes given as files, with their settings.
+    files: Vec<(String, Settings)>,
 }
 
 impl Args {
     /// The scene's defaults with the command line's settings applied.
     fn settings(&self, scene: &str) -> Result<Settings, Usage> {
-        let mut s = scenes::default_settings(scene)?;
+        let mut s = match self.files.iter().find(|(n, _)| n == scene) {
+            Some((_, s)) => s.clone(),
+            None => scenes::default_settings(scene)?,
+        };
         for (k, v) in &self.sets {
             s.apply(k, v)?;
         }
+        s.check_memory()?;
         Ok(s)
     }
 }
@@ -55,6 +62,7 @@ fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usa
     let mut scenes_wanted = Vec::new();
     let mut out = PathBuf::from("out");
     let mut sets: Vec<(String, String)> = Vec::new();
+    let mut files: Vec<(String, Settings)> = Vec::new();
     let mut runs = 3;
     let mut i = 0;
     let value = |i: usize, flag: &str| -> Result<String, Usage> {
@@ -90,6 +98,12 @@ fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usa
                 i += 1;
             }
             _ if a.starts_with('-') => return Err(Usage(format!("unknown option '{a}'"))),
+            _ if a.ends_with(".json") => {
+                let text = std::fs::read_to_string(a).map_err(|e| Usage(format!("{a}: {e}")))?;
+                let (scene, s) = sylva::scene_file::parse(a, &text)?;
+                files.push((scene.clone(), s));
+                scenes_wanted.push(scene);
+            }
             _ => {
                 if !SCENES.contains(&a) {
                     return Err(Error::UnknownScene(a.to_string()).into());
@@ -107,6 +121,7 @@ fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usa
         out,
         sets,
         runs,
+        files,
     };
     // Refuse a bad setting before any work, for every scene asked for.
     for name in &parsed.scenes {
@@ -479,6 +494,14 @@ fn run(args: &[String]) -> Result<(), Usage> {
         Some("export") => export(&args[1..]),
         Some("bench") => bench(&args[1..]),
         Some("tradeoff") => tradeoff_cmd(&args[1..]),
+        Some("scene") => match (args.get(1).map(String::as_str), args.get(2)) {
+            (Some("show"), Some(name)) if args.len() == 3 => {
+                let s = scenes::default_settings(name)?;
+                print!("{}", sylva::scene_file::show(name, &s));
+                Ok(())
+            }
+            _ => Err(Usage(String::from("usage: sylva scene show NAME"))),
+        },
         Some("vectors") => {
             let out = match args.get(1).map(String::as_str) {
                 None => PathBuf::from("vectors"),

@@ -1,0 +1,132 @@
+//! Scene files (feature `std`): a built-in scene, its settings and
+//! optionally its camera, as JSON (`spec/scene-format.md`).
+//!
+//! ```json
+//! {"format": "sylva-scene-1", "scene": "broadleaf",
+//!  "settings": {"width": 640, "sun-elevation": 50},
+//!  "camera": {"eye": [3, 5.5, 30], "target": [0, 7, 0], "up": [0, 1, 0],
+//!             "fovy_deg": 40, "near": 0.5, "far": 200}}
+//! ```
+
+use crate::error::Error;
+use crate::scene::Camera;
+use crate::settings::Settings;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::format;
+use std::string::{String, ToString};
+use std::vec::Vec;
+
+/// The format tag every scene file starts with.
+pub const FORMAT: &str = "sylva-scene-1";
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileCamera {
+    eye: [f32; 3],
+    target: [f32; 3],
+    up: [f32; 3],
+    fovy_deg: f32,
+    near: f32,
+    far: f32,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    format: String,
+    scene: String,
+    #[serde(default)]
+    settings: BTreeMap<String, serde_json::Value>,
+    #[serde(default)]
+    camera: Option<FileCamera>,
+}
+
+fn bad(file: &str, field: &str, reason: &str) -> Error {
+    Error::BadFile(format!("{file}: {field}: {reason}"))
+}
+
+/// Parse a scene file: the scene's name and its settings (the scene's
+/// defaults with the file's settings and camera applied). Errors name the
+/// file, the field and the reason (with line and column for JSON errors).
+pub fn parse(file: &str, text: &str) -> Result<(String, Settings), Error> {
+    let f: File = serde_json::from_str(text).map_err(|e| {
+        Error::BadFile(format!(
+            "{file}: line {} column {}: {}",
+            e.line(),
+            e.column(),
+            e
+        ))
+    })?;
+    if f.format != FORMAT {
+        return Err(bad(
+            file,
+            "format",
+            &format!("must be \"{FORMAT}\", is \"{}\"", f.format),
+        ));
+    }
+    let mut s = crate::scenes::default_settings(&f.scene)
+        .map_err(|e| bad(file, "scene", &e.to_string()))?;
+    for (key, value) in &f.settings {
+        let text = match value {
+            serde_json::Value::String(v) => v.clone(),
+            serde_json::Value::Number(n) => n.to_string(),
+            serde_json::Value::Bool(b) => String::from(if *b { "on" } else { "off" }),
+            serde_json::Value::Array(items) => {
+                let parts: Vec<String> = items.iter().map(|i| i.to_string()).collect();
+                parts.join(",")
+            }
+            _ => {
+                return Err(bad(
+                    file,
+                    &format!("settings.{key}"),
+                    "must be a number, string, boolean or list",
+                ))
+            }
+        };
+        s.apply(key, &text)
+            .map_err(|e| bad(file, &format!("settings.{key}"), &e.to_string()))?;
+    }
+    if let Some(c) = f.camera {
+        let cam = Camera {
+            eye: c.eye.into(),
+            target: c.target.into(),
+            up: c.up.into(),
+            fovy_deg: c.fovy_deg,
+            near: c.near,
+            far: c.far,
+        };
+        cam.validate()
+            .map_err(|e| bad(file, "camera", &e.to_string()))?;
+        s.camera = Some(cam);
+    }
+    s.check_memory()
+        .map_err(|e| bad(file, "settings", &e.to_string()))?;
+    Ok((f.scene, s))
+}
+
+/// The scene file of a built-in scene with `settings` (every setting, and
+/// the camera when one replaces the scene's).
+pub fn show(scene: &str, settings: &Settings) -> String {
+    let mut out =
+        format!("{{\n  \"format\": \"{FORMAT}\",\n  \"scene\": \"{scene}\",\n  \"settings\": {{");
+    for (i, (k, v)) in settings.entries().iter().enumerate() {
+        let _ = write!(
+            out,
+            "{}\n    \"{k}\": \"{v}\"",
+            if i == 0 { "" } else { "," }
+        );
+    }
+    out.push_str("\n  }");
+    if let Some(c) = settings.camera {
+        let v = |x: glam::Vec3| format!("[{}, {}, {}]", x.x, x.y, x.z);
+        let _ = write!(
+            out,
+            ",\n  \"camera\": {{\"eye\": {}, \"target\": {}, \"up\": {}, \"fovy_deg\": {}, \"near\": {}, \"far\": {}}}",
+            v(c.eye), v(c.target), v(c.up), c.fovy_deg, c.near, c.far
+        );
+    }
+    out.push_str("\n}\n");
+    out
+}
