@@ -179,8 +179,8 @@ impl Settings {
     pub fn memory_estimate_mib(&self) -> f64 {
         let px = self.width as f64 * self.height as f64 * 200.0;
         let sz = self.sz_size as f64 * self.sz_size as f64 * 16.0;
-        let tex = (self.texel_resolution as f64).powi(3) * 64.0 * 8.0
-            + (self.volume_resolution as f64).powi(3) * 48.0 * 3.0;
+        let (t, v) = (self.texel_resolution as f64, self.volume_resolution as f64);
+        let tex = t * t * t * 64.0 * 8.0 + v * v * v * 48.0 * 3.0;
         (px + sz + tex) / (1024.0 * 1024.0) + 600.0
     }
 
