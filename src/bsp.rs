@@ -51,6 +51,11 @@ impl Aabb {
         b
     }
 
+    /// The box of triangle `t` of `mesh`.
+    pub fn of_triangle(mesh: &crate::scene::Mesh, t: &crate::scene::Triangle) -> Aabb {
+        Aabb::of(&t.v.map(|v| mesh.positions[v as usize]))
+    }
+
     /// The union of two boxes.
     pub fn union(self, o: Aabb) -> Aabb {
         Aabb {

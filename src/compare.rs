@@ -37,9 +37,15 @@ impl Picture {
 /// Read a PNG or PFM file (by its first bytes).
 pub fn read_picture(path: &Path) -> Result<Picture, Error> {
     let bytes = std::fs::read(path).map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+    picture_from_bytes(&bytes).map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
+
+/// Decode PNG or PFM bytes (by their first bytes). A PFM's data length must
+/// match its header before anything is allocated; PNG decoding keeps the
+/// `image` crate's default allocation limit.
+pub fn picture_from_bytes(bytes: &[u8]) -> Result<Picture, Error> {
     if bytes.starts_with(b"PF") || bytes.starts_with(b"Pf") {
-        let (w, h, c, data) =
-            decode_pfm(&bytes).map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+        let (w, h, c, data) = decode_pfm(bytes)?;
         return Ok(Picture {
             width: w,
             height: h,
@@ -48,8 +54,8 @@ pub fn read_picture(path: &Path) -> Result<Picture, Error> {
             float: true,
         });
     }
-    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
-        .map_err(|e| Error::Io(format!("{}: not a PNG or PFM file: {e}", path.display())))?;
+    let img = image::load_from_memory_with_format(bytes, image::ImageFormat::Png)
+        .map_err(|e| Error::Io(format!("not a PNG or PFM file: {e}")))?;
     let (w, h) = (img.width(), img.height());
     let (channels, raw): (u8, Vec<u8>) = match img.color().channel_count() {
         1 | 2 => (1, img.to_luma8().into_raw()),

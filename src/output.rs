@@ -589,3 +589,129 @@ pub fn write_export_media(
         )
     })
 }
+
+/// What [`read_obj`] returns: vertices, texture coordinates, normals and
+/// faces (0-based indices into all three), in file order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ObjData {
+    /// `v` lines.
+    pub positions: Vec<[f32; 3]>,
+    /// `vt` lines.
+    pub uvs: Vec<[f32; 2]>,
+    /// `vn` lines.
+    pub normals: Vec<[f32; 3]>,
+    /// `f a/a/a b/b/b c/c/c` lines: the three vertex indices, 0-based.
+    pub faces: Vec<[u32; 3]>,
+}
+
+/// Read the Wavefront OBJ subset `sylva export` writes (`v`, `vt`, `vn`,
+/// triangular `f` with `i/i/i` or `i` corners, `usemtl`, `mtllib`, `#`).
+/// Errors name the line; indices must name existing vertices.
+pub fn read_obj(text: &str) -> Result<ObjData, Error> {
+    let mut o = ObjData::default();
+    let bad = |n: usize, why: &str| Error::Io(format!("OBJ line {}: {why}", n + 1));
+    for (n, line) in text.lines().enumerate() {
+        let mut it = line.split_whitespace();
+        let Some(tag) = it.next() else { continue };
+        let nums = |it: core::str::SplitWhitespace, k: usize| -> Result<Vec<f32>, Error> {
+            let v: Vec<f32> = it
+                .map(|t| t.parse::<f32>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| bad(n, "not a number"))?;
+            if v.len() != k || !v.iter().all(|x| x.is_finite()) {
+                return Err(bad(n, &format!("needs {k} finite numbers")));
+            }
+            Ok(v)
+        };
+        match tag {
+            "v" => {
+                let v = nums(it, 3)?;
+                o.positions.push([v[0], v[1], v[2]]);
+            }
+            "vt" => {
+                let v = nums(it, 2)?;
+                o.uvs.push([v[0], v[1]]);
+            }
+            "vn" => {
+                let v = nums(it, 3)?;
+                o.normals.push([v[0], v[1], v[2]]);
+            }
+            "f" => {
+                let corners: Vec<&str> = it.collect();
+                if corners.len() != 3 {
+                    return Err(bad(n, "faces must be triangles"));
+                }
+                let mut f = [0u32; 3];
+                for (k, c) in corners.iter().enumerate() {
+                    let idx: u64 = c
+                        .split('/')
+                        .next()
+                        .unwrap_or("")
+                        .parse()
+                        .map_err(|_| bad(n, "bad vertex index"))?;
+                    if idx == 0 || idx > o.positions.len() as u64 {
+                        return Err(bad(n, "vertex index out of range"));
+                    }
+                    f[k] = (idx - 1) as u32;
+                }
+                o.faces.push(f);
+            }
+            "usemtl" | "mtllib" | "o" | "g" | "s" => {}
+            t if t.starts_with('#') => {}
+            _ => return Err(bad(n, &format!("unknown statement '{tag}'"))),
+        }
+    }
+    Ok(o)
+}
+
+/// Read a texel grid written by `sylva export` (`texel-grid-<i>.json` header
+/// and `.bin` data); the data's length must match the header's size before
+/// anything is allocated.
+pub fn read_texel_grid(header: &str, data: &[u8]) -> Result<crate::section2::TexelGrid, Error> {
+    #[derive(serde::Deserialize)]
+    struct Header {
+        nu: u32,
+        nv: u32,
+        nw: u32,
+        color: [f32; 3],
+        shininess: f32,
+        #[allow(dead_code)]
+        channels: Vec<String>,
+        #[allow(dead_code)]
+        layout: String,
+    }
+    let h: Header =
+        serde_json::from_str(header).map_err(|e| Error::Io(format!("texel grid header: {e}")))?;
+    let n = h.nu as u64 * h.nv as u64 * h.nw as u64;
+    if n == 0 || data.len() as u64 != n * 7 * 4 {
+        return Err(Error::Io(format!(
+            "texel grid data: {} bytes for {}x{}x{} voxels of 7 floats",
+            data.len(),
+            h.nu,
+            h.nv,
+            h.nw
+        )));
+    }
+    let f: Vec<f32> = data
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    let voxels = f
+        .chunks_exact(7)
+        .map(|v| crate::section2::Voxel {
+            rho: v[0],
+            t: glam::Vec3::new(v[1], v[2], v[3]),
+            kd: v[4],
+            ks: v[5],
+            ka: v[6],
+        })
+        .collect();
+    Ok(crate::section2::TexelGrid {
+        nu: h.nu,
+        nv: h.nv,
+        nw: h.nw,
+        voxels,
+        color: h.color,
+        shininess: h.shininess,
+    })
+}

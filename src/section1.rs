@@ -685,13 +685,7 @@ pub fn shadow_mask_with(scene: &Scene, sc: &ScBuffer, sz: &SzBuffer, mode: Shado
             let boxes: Vec<crate::bsp::Aabb> = m
                 .triangles
                 .iter()
-                .map(|t| {
-                    crate::bsp::Aabb::of(&[
-                        m.positions[t.v[0] as usize],
-                        m.positions[t.v[1] as usize],
-                        m.positions[t.v[2] as usize],
-                    ])
-                })
+                .map(|t| crate::bsp::Aabb::of_triangle(m, t))
                 .collect();
             let bsp = crate::bsp::Bsp::build(&boxes);
             let l = scene.light.to_light;

@@ -467,13 +467,7 @@ impl Accel {
         let mut boxes: Vec<Aabb> = m
             .triangles
             .iter()
-            .map(|t| {
-                Aabb::of(&[
-                    m.positions[t.v[0] as usize],
-                    m.positions[t.v[1] as usize],
-                    m.positions[t.v[2] as usize],
-                ])
-            })
+            .map(|t| Aabb::of_triangle(m, t))
             .collect();
         boxes.extend(scene.boxes.iter().map(|b| b.aabb()));
         let box_edge = scene

@@ -395,13 +395,7 @@ impl<'a> Ctx<'a> {
         let mut boxes: Vec<Aabb> = m
             .triangles
             .iter()
-            .map(|t| {
-                Aabb::of(&[
-                    m.positions[t.v[0] as usize],
-                    m.positions[t.v[1] as usize],
-                    m.positions[t.v[2] as usize],
-                ])
-            })
+            .map(|t| Aabb::of_triangle(m, t))
             .collect();
         boxes.extend(scene.cells.iter().map(|c| c.aabb()));
         Ctx {

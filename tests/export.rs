@@ -219,3 +219,34 @@ fn committed_vectors_are_current() {
         assert!(committed == text, "spec/vectors/{name} differs from what sylva computes: regenerate it and review the change");
     }
 }
+
+/// The readers of exported files give back the scene: the OBJ as faces in ID
+/// order over the same vertices, a texel grid as the same voxels.
+#[test]
+fn readers_give_back_what_export_wrote() {
+    let mut s = scenes::default_settings("needle-bundle").unwrap();
+    s.apply("texel-resolution", "8").unwrap();
+    let t = scenes::build_texels("needle-bundle", &s).unwrap();
+    let dir = temp_dir("readers");
+    let out = sylva::output::write_export_media(&dir, &t.polygons, Some(&t), None, &s).unwrap();
+    let obj =
+        sylva::output::read_obj(&std::fs::read_to_string(out.join("scene.obj")).unwrap()).unwrap();
+    let m = &t.polygons.mesh;
+    assert_eq!(obj.positions.len(), m.positions.len());
+    assert_eq!(
+        obj.faces,
+        m.triangles.iter().map(|tri| tri.v).collect::<Vec<_>>()
+    );
+    assert_eq!(obj.positions[3], m.positions[3].to_array());
+    let g = sylva::output::read_texel_grid(
+        &std::fs::read_to_string(out.join("texel-grid-0.json")).unwrap(),
+        &std::fs::read(out.join("texel-grid-0.bin")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(g, t.grids[0]);
+    assert!(sylva::output::read_obj("f 1 2 3\n")
+        .unwrap_err()
+        .to_string()
+        .contains("line 1"));
+    assert!(sylva::output::read_texel_grid("{}", &[]).is_err());
+}

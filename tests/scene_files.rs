@@ -180,79 +180,106 @@ fn a_failed_write_leaves_the_earlier_result() {
     assert_eq!(names, vec!["scene".to_string()], "no partial folder left");
 }
 
-/// Fixed-seed mutations of a small scene file: every mutant either renders
-/// or is refused with an error; none panics.
+/// Fixed-seed mutations of every built-in scene's file (made small: 16×12,
+/// SZ 32, few leaves): every mutant either renders or is refused with an
+/// error; none panics. The heaviest scenes (the million-triangle grove and the
+/// landscape) are built and validated but not rendered, to keep the test short.
 #[test]
 fn mutated_scene_files_render_or_fail_cleanly() {
-    let mut base = scenes::default_settings("broadleaf").unwrap();
-    for (k, v) in [
-        ("width", "16"),
-        ("height", "12"),
-        ("sz-size", "32"),
-        ("leaf-density", "0.05"),
-    ] {
-        base.apply(k, v).unwrap();
-    }
-    let text = show("broadleaf", &base);
     let replacements = [
         "-1", "0", "0.5", "3", "1e30", "\"NaN\"", "\"x\"", "true", "[1, 2]", "null", "\"\"", "{}",
     ];
     let mut rng = Pcg32::seeded(8);
     let (mut rendered, mut refused) = (0, 0);
-    for _ in 0..150 {
-        let mut m = text.clone();
-        match rng.next_u32() % 4 {
-            0 => {
-                // Replace one quoted value.
-                let quotes: Vec<usize> = m.match_indices(": \"").map(|(i, _)| i + 2).collect();
-                let at = quotes[(rng.next_u32() as usize) % quotes.len()];
-                let end = at + 1 + m[at + 1..].find('"').unwrap() + 1;
-                let r = replacements[(rng.next_u32() as usize) % replacements.len()];
-                m.replace_range(at..end, r);
-            }
-            1 => {
-                let cut = (rng.next_u32() as usize) % m.len();
-                m.truncate(cut);
-            }
-            2 => {
-                let at = m.find("\"settings\": {").unwrap() + 13;
-                m.insert_str(at, "\"extra\": 1, ");
-            }
-            _ => {
-                let lines: Vec<&str> = m.lines().collect();
-                let drop = (rng.next_u32() as usize) % lines.len();
-                m = lines
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != drop)
-                    .map(|(_, l)| *l)
-                    .collect::<Vec<_>>()
-                    .join("\n");
-            }
+    for name in SCENES {
+        let mut base = scenes::default_settings(name).unwrap();
+        for (k, v) in [
+            ("width", "16"),
+            ("height", "12"),
+            ("sz-size", "32"),
+            ("leaf-density", "0.05"),
+            ("texel-resolution", "4"),
+            ("volume-resolution", "4"),
+        ] {
+            base.apply(k, v).unwrap();
         }
-        match parse("mutant.json", &m) {
-            Err(e) => {
-                assert!(!e.to_string().is_empty());
-                refused += 1;
+        if base.trees > 1 {
+            base.apply("trees", "2").unwrap();
+        }
+        let text = show(name, &base);
+        let heavy = matches!(name, "broadleaf-1m" | "landscape");
+        for _ in 0..if heavy { 4 } else { 25 } {
+            let mut m = text.clone();
+            match rng.next_u32() % 4 {
+                0 => {
+                    let quotes: Vec<usize> = m.match_indices(": \"").map(|(i, _)| i + 2).collect();
+                    let at = quotes[(rng.next_u32() as usize) % quotes.len()];
+                    let end = at + 1 + m[at + 1..].find('"').unwrap() + 1;
+                    let r = replacements[(rng.next_u32() as usize) % replacements.len()];
+                    m.replace_range(at..end, r);
+                }
+                1 => {
+                    let cut = (rng.next_u32() as usize) % m.len();
+                    m.truncate(cut);
+                }
+                2 => {
+                    let at = m.find("\"settings\": {").unwrap() + 13;
+                    m.insert_str(at, "\"extra\": 1, ");
+                }
+                _ => {
+                    let lines: Vec<&str> = m.lines().collect();
+                    let drop = (rng.next_u32() as usize) % lines.len();
+                    m = lines
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| *i != drop)
+                        .map(|(_, l)| *l)
+                        .collect::<Vec<_>>()
+                        .join("\n");
+                }
             }
-            Ok((name, s)) => {
-                let s = sylva::settings::Settings {
-                    width: s.width.min(16),
-                    height: s.height.min(12),
-                    sz_size: s.sz_size.min(64),
-                    ..s
-                };
-                match scenes::build(&name, &s)
-                    .and_then(|scene| sylva::stages::render_section1(&scene, &s, &mut |_| {}))
-                {
-                    Ok(_) => rendered += 1,
-                    Err(_) => refused += 1,
+            let Ok((scene, s)) = parse("mutant.json", &m) else {
+                refused += 1;
+                continue;
+            };
+            // Keep a mutant small: the sizes it may have raised are capped.
+            let s = sylva::settings::Settings {
+                width: s.width.min(16),
+                height: s.height.min(12),
+                sz_size: s.sz_size.min(64),
+                texel_resolution: s.texel_resolution.min(8),
+                volume_resolution: s.volume_resolution.min(8),
+                trees: s.trees.min(2),
+                ..s
+            };
+            use sylva::scenes::Technique;
+            let result: Result<(), sylva::Error> = match scenes::technique(&scene).unwrap() {
+                Technique::Polygons => scenes::build(&scene, &s).and_then(|sc| {
+                    if heavy {
+                        sc.validate()
+                    } else {
+                        sylva::stages::render_section1(&sc, &s, &mut |_| {}).map(|_| ())
+                    }
+                }),
+                Technique::Texels => scenes::build_texels(&scene, &s).and_then(|sc| {
+                    sylva::stages::render_section2(&sc, &s, &mut |_| {}).map(|_| ())
+                }),
+                Technique::Volumes => scenes::build_volumes(&scene, &s).and_then(|sc| {
+                    sylva::stages::render_section3(&sc, &s, &mut |_| {}).map(|_| ())
+                }),
+                Technique::Landscape => scenes::landscape(&s).and_then(|l| l.polygons.validate()),
+            };
+            match result {
+                Ok(()) => rendered += 1,
+                Err(e) => {
+                    assert!(!e.to_string().is_empty());
+                    refused += 1;
                 }
             }
         }
     }
     assert!(
-        rendered > 10 && refused > 50,
+        rendered > 25 && refused > 60,
         "rendered {rendered}, refused {refused}"
     );
 }

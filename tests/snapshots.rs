@@ -46,16 +46,48 @@ fn png(st: &Stage) -> Vec<u8> {
     bytes
 }
 
-fn snapshot_scene(name: &str) {
+/// Render `name` at `w × h` (plus `extra` settings) by its technique and
+/// snapshot every stage: a text summary and the PNG view.
+fn snapshot(name: &str, w: &str, h: &str, extra: &[(&str, &str)]) {
+    use sylva::scenes::Technique;
     let mut s = scenes::default_settings(name).unwrap();
-    s.apply("width", "160").unwrap();
-    s.apply("height", "120").unwrap();
-    s.apply("sz-size", "512").unwrap();
-    let scene = scenes::build(name, &s).unwrap();
-    let stages = render_section1(&scene, &s, &mut |_| {}).unwrap();
+    s.apply("width", w).unwrap();
+    s.apply("height", h).unwrap();
+    for (k, v) in extra {
+        s.apply(k, v).unwrap();
+    }
+    let (stages, expected): (Vec<Stage>, &[&str]) = match scenes::technique(name).unwrap() {
+        Technique::Polygons => (
+            render_section1(&scenes::build(name, &s).unwrap(), &s, &mut |_| {}).unwrap(),
+            &SECTION1_STAGES,
+        ),
+        Technique::Texels => (
+            sylva::stages::render_section2(
+                &scenes::build_texels(name, &s).unwrap(),
+                &s,
+                &mut |_| {},
+            )
+            .unwrap(),
+            &sylva::stages::SECTION2_STAGES,
+        ),
+        Technique::Volumes => (
+            sylva::stages::render_section3(
+                &scenes::build_volumes(name, &s).unwrap(),
+                &s,
+                &mut |_| {},
+            )
+            .unwrap(),
+            &sylva::stages::SECTION3_STAGES,
+        ),
+        Technique::Landscape => (
+            sylva::stages::render_landscape(&scenes::landscape(&s).unwrap(), &s, &mut |_| {})
+                .unwrap(),
+            &sylva::stages::LANDSCAPE_STAGES,
+        ),
+    };
     assert_eq!(
         stages.iter().map(|st| st.name).collect::<Vec<_>>(),
-        SECTION1_STAGES
+        expected
     );
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path("../snapshots");
@@ -69,104 +101,44 @@ fn snapshot_scene(name: &str) {
     });
 }
 
+const SZ_512: &[(&str, &str)] = &[("sz-size", "512")];
+
 #[test]
 fn broadleaf_every_stage() {
-    snapshot_scene("broadleaf");
+    snapshot("broadleaf", "160", "120", SZ_512);
 }
 
 #[test]
 fn poplars_sunset_every_stage() {
-    snapshot_scene("poplars-sunset");
+    snapshot("poplars-sunset", "160", "120", SZ_512);
 }
 
 #[test]
 fn willow_sunshine_every_stage() {
-    snapshot_scene("willow-sunshine");
-}
-
-fn snapshot_texel_scene(name: &str, w: &str, h: &str) {
-    let mut s = scenes::default_settings(name).unwrap();
-    s.apply("width", w).unwrap();
-    s.apply("height", h).unwrap();
-    let scene = scenes::build_texels(name, &s).unwrap();
-    let stages = sylva::stages::render_section2(&scene, &s, &mut |_| {}).unwrap();
-    assert_eq!(
-        stages.iter().map(|st| st.name).collect::<Vec<_>>(),
-        sylva::stages::SECTION2_STAGES
-    );
-    let mut settings = insta::Settings::clone_current();
-    settings.set_snapshot_path("../snapshots");
-    settings.set_prepend_module_to_snapshot(false);
-    settings.set_omit_expression(true);
-    settings.bind(|| {
-        for st in &stages {
-            insta::assert_snapshot!(format!("{name}-{}", st.name), summary(st));
-            insta::assert_binary_snapshot!(&format!("{name}-{}-view.png", st.name), png(st));
-        }
-    });
+    snapshot("willow-sunshine", "160", "120", SZ_512);
 }
 
 #[test]
 fn pine_every_stage() {
-    snapshot_texel_scene("pine", "96", "72");
+    snapshot("pine", "96", "72", &[]);
 }
 
 #[test]
 fn needle_bundle_every_stage() {
-    snapshot_texel_scene("needle-bundle", "80", "60");
-}
-
-fn snapshot_volume_scene(name: &str, w: &str, h: &str) {
-    let mut s = scenes::default_settings(name).unwrap();
-    s.apply("width", w).unwrap();
-    s.apply("height", h).unwrap();
-    let scene = scenes::build_volumes(name, &s).unwrap();
-    let stages = sylva::stages::render_section3(&scene, &s, &mut |_| {}).unwrap();
-    assert_eq!(
-        stages.iter().map(|st| st.name).collect::<Vec<_>>(),
-        sylva::stages::SECTION3_STAGES
-    );
-    let mut settings = insta::Settings::clone_current();
-    settings.set_snapshot_path("../snapshots");
-    settings.set_prepend_module_to_snapshot(false);
-    settings.set_omit_expression(true);
-    settings.bind(|| {
-        for st in &stages {
-            insta::assert_snapshot!(format!("{name}-{}", st.name), summary(st));
-            insta::assert_binary_snapshot!(&format!("{name}-{}-view.png", st.name), png(st));
-        }
-    });
+    snapshot("needle-bundle", "80", "60", &[]);
 }
 
 #[test]
 fn forest_every_stage() {
-    snapshot_volume_scene("forest", "96", "72");
+    snapshot("forest", "96", "72", &[]);
 }
 
 #[test]
 fn overlap_every_stage() {
-    snapshot_volume_scene("overlap", "80", "60");
+    snapshot("overlap", "80", "60", &[]);
 }
 
 #[test]
 fn landscape_every_stage() {
-    let mut s = scenes::default_settings("landscape").unwrap();
-    s.apply("width", "128").unwrap();
-    s.apply("height", "96").unwrap();
-    let l = scenes::landscape(&s).unwrap();
-    let stages = sylva::stages::render_landscape(&l, &s, &mut |_| {}).unwrap();
-    assert_eq!(
-        stages.iter().map(|st| st.name).collect::<Vec<_>>(),
-        sylva::stages::LANDSCAPE_STAGES
-    );
-    let mut settings = insta::Settings::clone_current();
-    settings.set_snapshot_path("../snapshots");
-    settings.set_prepend_module_to_snapshot(false);
-    settings.set_omit_expression(true);
-    settings.bind(|| {
-        for st in &stages {
-            insta::assert_snapshot!(format!("landscape-{}", st.name), summary(st));
-            insta::assert_binary_snapshot!(&format!("landscape-{}-view.png", st.name), png(st));
-        }
-    });
+    snapshot("landscape", "128", "96", &[]);
 }
