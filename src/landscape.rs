@@ -133,6 +133,8 @@ pub struct LandscapeSettings {
     pub march: MarchSettings,
     /// §3 marching.
     pub volume: VolumeSettings,
+    /// How §1's shadow mask is made.
+    pub shadow_mode: section1::ShadowMode,
 }
 
 /// Render the landscape.
@@ -151,7 +153,7 @@ pub fn render(
     let sc = section1::sc_pass(&l.polygons, vp, &mut ws)?;
     let a = section1::lit_pass(&l.polygons, vp, Terms::Full, &mut ws);
     let b = section1::lit_pass(&l.polygons, vp, Terms::AmbientOnly, &mut ws);
-    let mask = section1::shadow_mask(&sc, &sz);
+    let mask = section1::shadow_mask_with(&l.polygons, &sc, &sz, ls.shadow_mode);
     let cam = &l.polygons.camera;
     let half_h = math::tan(math::radians(cam.fovy_deg) * 0.5);
     let tex = crate::section2::Ctx::new(&l.texels, ls.march);

@@ -511,6 +511,7 @@ pub fn render_landscape(
             level_bias: settings.level_bias,
             light_grid: settings.light_grid,
         },
+        shadow_mode: settings.shadow_mode,
     };
     let (w, h) = (settings.width, settings.height);
     // One pass makes every stage; its time is reported on the first.

@@ -82,6 +82,7 @@ fn render(l: &Landscape, s: &sylva::settings::Settings) -> Vec<LandscapePixel> {
             level_bias: s.level_bias,
             light_grid: s.light_grid,
         },
+        shadow_mode: s.shadow_mode,
     };
     sylva::landscape::render(l, s.width, s.height, ls).unwrap()
 }
