@@ -57,6 +57,14 @@ impl Args {
     }
 }
 
+/// The `KEY=VALUE` of a `--set`.
+fn key_value(kv: &str) -> Result<(String, String), Usage> {
+    let (k, v) = kv
+        .split_once('=')
+        .ok_or_else(|| Usage(format!("--set wants KEY=VALUE, got '{kv}'")))?;
+    Ok((k.to_string(), v.to_string()))
+}
+
 /// Parse `[SCENE | --all] [--out DIR] [--width W] [--height H] [--set K=V]... [--runs N]`.
 fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usage> {
     let mut scenes_wanted = Vec::new();
@@ -90,11 +98,7 @@ fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usa
                 i += 1;
             }
             "--set" => {
-                let kv = value(i, a)?;
-                let (k, v) = kv
-                    .split_once('=')
-                    .ok_or_else(|| Usage(format!("--set wants KEY=VALUE, got '{kv}'")))?;
-                sets.push((k.to_string(), v.to_string()));
+                sets.push(key_value(&value(i, a)?)?);
                 i += 1;
             }
             _ if a.starts_with('-') => return Err(Usage(format!("unknown option '{a}'"))),
@@ -431,11 +435,7 @@ fn tradeoff_cmd(args: &[String]) -> Result<(), Usage> {
                 i += 1;
             }
             "--set" => {
-                let kv = value(i, a)?;
-                let (k, v) = kv
-                    .split_once('=')
-                    .ok_or_else(|| Usage(format!("--set wants KEY=VALUE, got '{kv}'")))?;
-                extra.push((k.to_string(), v.to_string()));
+                extra.push(key_value(&value(i, a)?)?);
                 i += 1;
             }
             _ if a.starts_with('-') => return Err(Usage(format!("unknown option '{a}'"))),
