@@ -45,6 +45,7 @@ pub mod gl;
 pub mod landscape;
 pub mod lighting;
 pub mod math;
+pub mod needles;
 #[cfg(feature = "std")]
 pub mod output;
 pub mod rng;

@@ -9,7 +9,9 @@ use crate::lighting::{Light, Material};
 use crate::math;
 use crate::rng::Pcg32;
 use crate::scene::{sun_direction, Camera, Mesh, Scene, Surface, Texture, TreeInfo};
-use crate::section2::{needle_bundle, TexelBox, TexelGrid, TexelScene};
+use crate::section2::{
+    bundle_needles, rasterize_needles, Needle, TexelBox, TexelGrid, TexelScene, BUNDLE_SHININESS,
+};
 use crate::section3::{
     filter_volume, terrain_mesh, Texcell, VolumeLevel, VolumeScene, VolumeTexture, VolumeVoxel,
 };
@@ -22,7 +24,7 @@ use core::f32::consts::PI;
 use glam::{Vec2, Vec3, Vec4};
 
 /// Names of the built-in scenes, in the order `sylva scenes` prints them.
-pub const SCENES: [&str; 9] = [
+pub const SCENES: [&str; 10] = [
     "broadleaf",
     "poplars-sunset",
     "willow-sunshine",
@@ -32,6 +34,7 @@ pub const SCENES: [&str; 9] = [
     "forest",
     "overlap",
     "landscape",
+    "far-tree",
 ];
 
 /// The technique a built-in scene is drawn with.
@@ -67,7 +70,7 @@ pub fn technique(name: &str) -> Result<Technique, Error> {
         }
         "pine" | "needle-bundle" => Ok(Technique::Texels),
         "forest" | "overlap" => Ok(Technique::Volumes),
-        "landscape" => Ok(Technique::Landscape),
+        "landscape" | "far-tree" => Ok(Technique::Landscape),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
 }
@@ -104,6 +107,10 @@ pub fn default_settings(name: &str) -> Result<Settings, Error> {
             s.trees = 350;
             s.sun_azimuth_deg = -40.0;
             s.sun_elevation_deg = 35.0;
+        }
+        "far-tree" => {
+            s.width = 320;
+            s.height = 240;
         }
         "landscape" => {
             s.width = 1024;
@@ -159,9 +166,9 @@ pub fn build(name: &str, settings: &Settings) -> Result<Scene, Error> {
         "poplars-sunset" => poplars_sunset(settings),
         "willow-sunshine" => willow_sunshine(settings),
         "broadleaf-1m" => broadleaf_1m(settings),
-        "pine" | "needle-bundle" | "forest" | "overlap" | "landscape" => Err(Error::Degenerate(
-            format!("scene '{name}' is not drawn by §1 polygons"),
-        )),
+        "pine" | "needle-bundle" | "forest" | "overlap" | "landscape" | "far-tree" => Err(
+            Error::Degenerate(format!("scene '{name}' is not drawn by §1 polygons")),
+        ),
         _ => Err(Error::UnknownScene(name.to_string())),
     }
 }
@@ -184,17 +191,15 @@ pub fn build_texels(name: &str, settings: &Settings) -> Result<TexelScene, Error
 /// Needle-bundle grids a §2 scene shares among its boxes.
 pub const BUNDLE_VARIANTS: u64 = 4;
 
-fn bundle_grids(s: &Settings, color: [f32; 3]) -> Vec<TexelGrid> {
+fn bundle_grids(s: &Settings, color: [f32; 3]) -> (Vec<TexelGrid>, Vec<Vec<Needle>>) {
     (0..BUNDLE_VARIANTS)
         .map(|k| {
-            needle_bundle(
-                s.texel_resolution,
-                s.needles,
-                color,
-                &mut Pcg32::new(s.seed, TEXTURE_STREAM + 100 + k),
-            )
+            let needles =
+                bundle_needles(s.needles, &mut Pcg32::new(s.seed, TEXTURE_STREAM + 100 + k));
+            let grid = rasterize_needles(s.texel_resolution, &needles, color, BUNDLE_SHININESS);
+            (grid, needles)
         })
-        .collect()
+        .unzip()
 }
 
 /// A texel box around a twig from `start` to `end`: w along the twig (a
@@ -235,7 +240,7 @@ pub fn pine(s: &Settings) -> Result<TexelScene, Error> {
     let mut b = Builder::new(s.seed, 20.0);
     let sp = Species::preset("small-pine")?;
     let (bark, _) = b.surfaces_for(&sp);
-    let grids = bundle_grids(s, sp.leaf_color);
+    let (grids, needles) = bundle_grids(s, sp.leaf_color);
     let mut boxes: Vec<TexelBox> = Vec::new();
     for i in 0..s.trees {
         let mut rng = Pcg32::new(s.seed, TREE_STREAM + i as u64);
@@ -284,13 +289,14 @@ pub fn pine(s: &Settings) -> Result<TexelScene, Error> {
         polygons,
         grids,
         boxes,
+        needles,
     })
 }
 
 /// `needle-bundle`: one texel box, 0.8 m long, 1 m above the ground, seen up close.
 pub fn needle_bundle_scene(s: &Settings) -> Result<TexelScene, Error> {
     let b = Builder::new(s.seed, 5.0);
-    let grids = bundle_grids(s, Species::preset("small-pine")?.leaf_color);
+    let (grids, needles) = bundle_grids(s, Species::preset("small-pine")?.leaf_color);
     let boxes = alloc::vec![twig_box(
         Vec3::new(-0.4, 1.0, 0.0),
         Vec3::new(0.4, 1.0, 0.0),
@@ -316,6 +322,7 @@ pub fn needle_bundle_scene(s: &Settings) -> Result<TexelScene, Error> {
         polygons,
         grids,
         boxes,
+        needles,
     })
 }
 
@@ -906,6 +913,128 @@ pub fn landscape_height(x: f32, z: f32) -> f32 {
     1.6 * ramp * forest_height(x, z)
 }
 
+/// Build a built-in landscape scene (`landscape` or `far-tree`) by name.
+pub fn build_landscape(
+    name: &str,
+    settings: &Settings,
+) -> Result<crate::landscape::Landscape, Error> {
+    match name {
+        "landscape" => landscape(settings),
+        "far-tree" => far_tree(settings),
+        _ if SCENES.contains(&name) => Err(Error::Degenerate(format!(
+            "scene '{name}' is not a landscape"
+        ))),
+        _ => Err(Error::UnknownScene(name.to_string())),
+    }
+}
+
+/// The tree of `far-tree`, its volume box `(lo, hi)` in world space and the
+/// camera: the quaking aspen [`species_volume`] filters (its stream, yaw 0),
+/// standing at the origin; the eye `distance` metres away on +z, 1.7 m
+/// above the ground, looking at the middle of the tree.
+pub fn far_tree_setup(s: &Settings) -> Result<(weber_penn::Tree, Vec3, Vec3, Camera), Error> {
+    let species = "quaking-aspen";
+    let sp = Species::preset(species)?;
+    let k = PRESETS.iter().position(|(p, _)| *p == species).unwrap_or(0) as u64;
+    let mut rng = Pcg32::new(s.seed, VOLUME_STREAM + k);
+    let tree = weber_penn::grow(&sp, s.detail, &mut rng, Vec3::ZERO, 0.0)?;
+    let (lo, hi) = tree.stats().bounds;
+    let half = lo.x.abs().max(hi.x.abs()).max(lo.z.abs()).max(hi.z.abs());
+    let (lo, hi) = (Vec3::new(-half, 0.0, -half), Vec3::new(half, hi.y, half));
+    let camera = s.camera.unwrap_or(Camera {
+        eye: Vec3::new(0.0, 1.7, s.distance),
+        target: Vec3::new(0.0, 0.5 * hi.y, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 45.0,
+        near: 0.5,
+        far: s.distance * 2.0 + 1000.0,
+    });
+    Ok((tree, lo, hi, camera))
+}
+
+/// `far-tree` (the §3 ground truth): one quaking aspen `distance` metres
+/// away on flat ground, classified like every landscape tree: far → its
+/// volumetric texture (the one [`species_volume`] filters from this very
+/// tree), near → its full P2 polygons. `far-fraction=1` forces the volume,
+/// a tiny `far-fraction` the polygons, so the same tree can be drawn both
+/// ways at any distance (`spec/tradeoffs.md`).
+pub fn far_tree(s: &Settings) -> Result<crate::landscape::Landscape, Error> {
+    use crate::landscape::{class, classify, screen_fraction, Landscape};
+    check_tree_budget("quaking-aspen", 1, s)?;
+    let (tree, lo, hi, camera) = far_tree_setup(s)?;
+    let aspect = s.width as f32 / s.height as f32;
+    let sp = Species::preset("quaking-aspen")?;
+    let fraction = screen_fraction(lo, hi, &camera, aspect);
+    let tech = classify(sp.class, fraction, s.far_fraction);
+    let mut b = Builder::new(s.seed, 1.0);
+    // The ground is one triangle (no seam for the SZ test to alias on, A2)
+    // reaching well past the eye and the tree; its texture repeats every 2 m.
+    b.mesh = Mesh::default();
+    let reach = 4.0 * (s.distance + 100.0);
+    let corners = [
+        Vec3::new(-reach, 0.0, reach),
+        Vec3::new(reach, 0.0, reach),
+        Vec3::new(0.0, 0.0, -reach),
+    ];
+    let v = corners.map(|c| b.mesh.vertex(c, Vec3::Y, Vec2::new(c.x * 0.5, c.z * 0.5)));
+    b.mesh.triangle(v[0], v[1], v[2], 0);
+    let (bark, leaf) = b.surfaces_for(&sp);
+    let mut volumes = Vec::new();
+    let mut cells = Vec::new();
+    let mut triangle_classes = Vec::new();
+    let first = b.mesh.triangles.len();
+    if tech == Technique::Volumes {
+        volumes.push(species_volume("quaking-aspen", s, s.volume_resolution)?);
+        cells.push(Texcell::new(0, Vec3::ZERO, hi - lo, 0.0, Vec2::ZERO));
+    } else {
+        weber_penn::mesh_tree(&tree, &s.detail, &mut b.mesh, bark, leaf);
+        triangle_classes.push((first, b.mesh.triangles.len() - first, class::BROADLEAF));
+    }
+    b.trees.push(TreeInfo {
+        species: sp.name.clone(),
+        position: Vec3::ZERO,
+        stems: tree.stems.len(),
+        leaves: tree.leaves.len(),
+        first_triangle: first,
+        triangles: b.mesh.triangles.len() - first,
+        technique: String::from(tech.name()),
+        screen_fraction: fraction,
+        distance: camera.eye.length(),
+    });
+    let light = daylight(s);
+    let sky = Vec3::new(0.62, 0.75, 0.9);
+    let polygons = b.finish("far-tree", camera, light, sky);
+    let empty = |name: &str| Scene {
+        name: name.to_string(),
+        mesh: Mesh::default(),
+        surfaces: Vec::new(),
+        textures: Vec::new(),
+        camera,
+        light,
+        sky,
+        trees: Vec::new(),
+    };
+    // The SZ-buffer covers the tree and its shadow on the ground.
+    let reach = Vec3::new(hi.y, 0.0, hi.y);
+    Ok(Landscape {
+        polygons,
+        texels: TexelScene {
+            polygons: empty("far-tree-texels"),
+            grids: Vec::new(),
+            boxes: Vec::new(),
+            needles: Vec::new(),
+        },
+        grass_first_box: 0,
+        volumes: VolumeScene {
+            polygons: empty("far-tree-volumes"),
+            volumes,
+            cells,
+        },
+        sz_bounds: (lo - reach - Vec3::Y, hi + reach),
+        triangle_classes,
+    })
+}
+
 /// `landscape` (§4): near broadleaf trees, near conifers, a far forest on
 /// hills, grass near the eye, sky. Every tree is classified by its box's
 /// screen height (`far-fraction`); the box is its species' volume box,
@@ -969,7 +1098,7 @@ pub fn landscape_subset(
     }
     let mut cells = Vec::new();
     let mut boxes = Vec::new();
-    let mut texel_grids = bundle_grids(s, Species::preset("small-pine")?.leaf_color);
+    let (mut texel_grids, needles) = bundle_grids(s, Species::preset("small-pine")?.leaf_color);
     let mut triangle_classes = Vec::new();
     for (i, &(v, x, z)) in spots.iter().enumerate() {
         if keep.is_some_and(|k| !k.contains(&i)) {
@@ -1090,6 +1219,7 @@ pub fn landscape_subset(
             polygons: empty("landscape-texels"),
             grids: texel_grids,
             boxes,
+            needles,
         },
         grass_first_box,
         volumes: VolumeScene {

@@ -322,7 +322,7 @@ pub(crate) fn sz_pass(scene: &Scene, size: u32, ws: &mut Workspace) -> Result<Sz
 }
 
 /// S1 with a given light transform (for example [`light_clip_from_bounds`]).
-pub(crate) fn sz_pass_with(
+pub fn sz_pass_with(
     scene: &Scene,
     size: u32,
     ws: &mut Workspace,
@@ -572,6 +572,16 @@ pub fn c3_outside_sz(x_w: f64, y_w: f64, width: u32, height: u32) -> bool {
     !(x_w >= 0.0 && x_w < width as f64 && y_w >= 0.0 && y_w < height as f64)
 }
 
+/// Paper C3 (§1.2), sylva's reading of "outside the SZ-buffer" in depth
+/// (A17, `spec/decisions.md`): the SZ texel the point projects to holds no
+/// polygon (IDcolor 0, the clear value). Within the SZ view volume C1 already
+/// lights such a point (its depth is nearer than the clear depth 1); the
+/// reading matters for a point beyond the far plane, whose own polygon was
+/// clipped there: nothing the SZ-buffer holds is between it and the sun.
+pub fn c3_empty_sz_texel(id2: u32) -> bool {
+    id2 == 0
+}
+
 /// Which of C1–C3 hold for one SC-buffer point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ShadowTest {
@@ -584,18 +594,24 @@ pub struct ShadowTest {
 }
 
 /// Paper §1.2 shadow test: evaluate C1–C3 for world point `p` with IDcolor `id1`.
-/// When C3 holds there is no SZ texel, and C1, C2 are reported false.
+/// When C3 holds (outside the buffer, [`c3_outside_sz`], or an empty texel,
+/// [`c3_empty_sz_texel`]) there is no polygon to compare with, and C1, C2
+/// are reported false.
 pub fn shadow_test(p: Vec3, id1: u32, sz: &SzBuffer) -> ShadowTest {
     let (x_w, y_w, z_w) = gl::window_from_clip(sz.clip_from_world * p.extend(1.0), sz.viewport);
     let vp = sz.viewport;
+    let outside = ShadowTest {
+        c1: false,
+        c2: false,
+        c3: true,
+    };
     if c3_outside_sz(x_w, y_w, vp.width, vp.height) {
-        return ShadowTest {
-            c1: false,
-            c2: false,
-            c3: true,
-        };
+        return outside;
     }
     let i = gl::image_index(math::floor64(x_w) as u32, math::floor64(y_w) as u32, vp);
+    if c3_empty_sz_texel(id_at(&sz.ids, i)) {
+        return outside;
+    }
     let depth1 = z_w as f32;
     ShadowTest {
         c1: c1_nearer_than_sz(depth1, sz.depth[i]),
@@ -669,6 +685,9 @@ pub fn shadow_mask_with(scene: &Scene, sc: &ScBuffer, sz: &SzBuffer, mode: Shado
                                 continue; // C3
                             }
                             let j = gl::image_index(x as u32, y as u32, vp);
+                            if c3_empty_sz_texel(id_at(&sz.ids, j)) {
+                                continue; // C3
+                            }
                             if !(c1_nearer_than_sz(z_w as f32, sz.depth[j])
                                 || c2_same_idcolor(id1, id_at(&sz.ids, j)))
                             {

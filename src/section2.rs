@@ -203,7 +203,7 @@ impl TexelBox {
     }
 
     /// The Jacobian columns `∂world/∂u, ∂world/∂v, ∂world/∂w` at `q`.
-    fn jacobian(&self, q: Vec3) -> [Vec3; 3] {
+    pub fn jacobian(&self, q: Vec3) -> [Vec3; 3] {
         let c = &self.corners;
         let (u, v, w) = (q.x, q.y, q.z);
         let lerp = |a: Vec3, b: Vec3, t: f32| a + (b - a) * t;
@@ -366,11 +366,11 @@ pub fn rasterize_needles(n: u32, needles: &[Needle], color: [f32; 3], shininess:
     }
 }
 
-/// A needle bundle: `count` needles from the bundle's axis (u = v = ½),
+/// The needles of a bundle: `count` needles from the bundle's axis (u = v = ½),
 /// spread along w, pointing outward and forward at 40°–70° from the axis,
 /// with Kd and Ks varied per needle, all drawn from `rng`.
-pub fn needle_bundle(n: u32, count: u32, color: [f32; 3], rng: &mut Pcg32) -> TexelGrid {
-    let needles: Vec<Needle> = (0..count)
+pub fn bundle_needles(count: u32, rng: &mut Pcg32) -> Vec<Needle> {
+    (0..count)
         .map(|_| {
             let w0 = rng.range(0.05, 0.85);
             let phi = rng.range(0.0, 2.0 * core::f32::consts::PI);
@@ -392,8 +392,15 @@ pub fn needle_bundle(n: u32, count: u32, color: [f32; 3], rng: &mut Pcg32) -> Te
                 ks: rng.range(0.1, 0.3),
             }
         })
-        .collect();
-    rasterize_needles(n, &needles, color, 24.0)
+        .collect()
+}
+
+/// Shininess `n` of E4 for needle bundles.
+pub const BUNDLE_SHININESS: f32 = 24.0;
+
+/// A needle bundle's texel: [`bundle_needles`] rasterised into `n³` voxels.
+pub fn needle_bundle(n: u32, count: u32, color: [f32; 3], rng: &mut Pcg32) -> TexelGrid {
+    rasterize_needles(n, &bundle_needles(count, rng), color, BUNDLE_SHININESS)
 }
 
 // ---------------------------------------------------------------------------
@@ -409,6 +416,10 @@ pub struct TexelScene {
     pub grids: Vec<TexelGrid>,
     /// Texel boxes.
     pub boxes: Vec<TexelBox>,
+    /// For each grid, the needles it was rasterised from (reference space;
+    /// empty when unknown, as for grass): the §2 ground truth draws them
+    /// ([`crate::needles`]).
+    pub needles: Vec<Vec<Needle>>,
 }
 
 /// Ray-marching settings.

@@ -62,10 +62,20 @@ pub struct Settings {
     pub camera: Option<crate::scene::Camera>,
     /// Refuse a render whose estimated memory is above this (`memory-limit-mib`, 16..=1048576).
     pub memory_limit_mib: u32,
+    /// Samples per pixel edge (`supersample`, 1..=16): the scene is rendered
+    /// at `supersample` times the width and height and `final` is their box
+    /// filter (`spec/tradeoffs.md`).
+    pub supersample: u32,
+    /// §2 ground truth: draw texel boxes as their texels (`conifer-mode=texels`,
+    /// the paper) or as the needles they were made from, ray traced as
+    /// explicit cylinders (`cylinders`, [`crate::needles`]).
+    pub cylinders: bool,
+    /// `far-tree`: metres from the eye to the tree (`distance`, [1, 5000]).
+    pub distance: f32,
 }
 
 /// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 24] = [
+pub const KEYS: [&str; 27] = [
     "width",
     "height",
     "seed",
@@ -90,6 +100,9 @@ pub const KEYS: [&str; 24] = [
     "shadow-mode",
     "pcf-kernel",
     "memory-limit-mib",
+    "supersample",
+    "conifer-mode",
+    "distance",
 ];
 
 impl Default for Settings {
@@ -116,6 +129,9 @@ impl Default for Settings {
             shadow_mode: crate::section1::ShadowMode::Sz,
             camera: None,
             memory_limit_mib: 8192,
+            supersample: 1,
+            cylinders: false,
+            distance: 150.0,
         }
     }
 }
@@ -177,7 +193,8 @@ impl Settings {
     /// image pixel, 16 per SZ texel, 64 per texel voxel in four variants,
     /// and 600 MiB for the largest scene's geometry.
     pub fn memory_estimate_mib(&self) -> f64 {
-        let px = self.width as f64 * self.height as f64 * 200.0;
+        let n = self.supersample as f64;
+        let px = self.width as f64 * self.height as f64 * n * n * 200.0;
         let sz = self.sz_size as f64 * self.sz_size as f64 * 16.0;
         let (t, v) = (self.texel_resolution as f64, self.volume_resolution as f64);
         let tex = t * t * t * 64.0 * 8.0 + v * v * v * 48.0 * 3.0;
@@ -195,6 +212,28 @@ impl Settings {
             });
         }
         Ok(())
+    }
+
+    /// The settings the renderer samples at: width and height times
+    /// `supersample`, `supersample` 1. Refused when a side would exceed
+    /// [`MAX_SIDE`].
+    pub fn sampled(&self) -> Result<Settings, Error> {
+        let n = self.supersample;
+        for (side, v) in [("width", self.width), ("height", self.height)] {
+            if v as u64 * n as u64 > MAX_SIDE as u64 {
+                return Err(bad(
+                    "supersample",
+                    &n.to_string(),
+                    &format!("{side} {v} × supersample {n} exceeds {MAX_SIDE} samples"),
+                ));
+            }
+        }
+        Ok(Settings {
+            width: self.width * n,
+            height: self.height * n,
+            supersample: 1,
+            ..self.clone()
+        })
     }
 
     /// Set `key` to `value` (both as typed on the command line).
@@ -299,6 +338,21 @@ impl Settings {
                 self.far_fraction = v;
             }
             "needles" => self.needles = parse_int(key, value, 0, 1000)?,
+            "supersample" => self.supersample = parse_int(key, value, 1, 16)?,
+            "conifer-mode" => {
+                self.cylinders = match value {
+                    "texels" => false,
+                    "cylinders" => true,
+                    _ => return Err(bad(key, value, "must be 'texels' or 'cylinders'")),
+                }
+            }
+            "distance" => {
+                let v = parse_finite(key, value)?;
+                if !(1.0..=5000.0).contains(&v) {
+                    return Err(bad(key, value, "must be in 1..=5000 metres"));
+                }
+                self.distance = v;
+            }
             "bsp" => {
                 self.bsp = match value {
                     "on" => true,
@@ -343,7 +397,6 @@ impl Settings {
                     crate::section1::ShadowMode::Exact => "exact",
                 }),
             ),
-            ("memory-limit-mib", self.memory_limit_mib.to_string()),
             (
                 "pcf-kernel",
                 match self.shadow_mode {
@@ -351,6 +404,17 @@ impl Settings {
                     _ => String::from("1"),
                 },
             ),
+            ("memory-limit-mib", self.memory_limit_mib.to_string()),
+            ("supersample", self.supersample.to_string()),
+            (
+                "conifer-mode",
+                String::from(if self.cylinders {
+                    "cylinders"
+                } else {
+                    "texels"
+                }),
+            ),
+            ("distance", format!("{}", self.distance)),
         ]
     }
 }

@@ -325,6 +325,9 @@ pub fn render_section2(
         bsp: settings.bsp,
     };
     let (w, h) = (settings.width, settings.height);
+    if settings.cylinders {
+        return render_cylinders(scene, w, h, progress);
+    }
     // The trace makes every stage at once; its time is reported on the first.
     let px = crate::section2::render(scene, w, h, ms, &mut |_| {})?;
     let v3 = |f: &dyn Fn(&crate::section2::PixelResult) -> glam::Vec3| -> Vec<f32> {
@@ -382,6 +385,63 @@ pub fn render_section2(
         }),
         ("polygons", &|p: &crate::section2::PixelResult| p.polygon),
         ("final", &|p: &crate::section2::PixelResult| p.color()),
+    ] {
+        out.push(rgb_stage(name, w, h, v3(f)));
+        progress(name);
+    }
+    Ok(out)
+}
+
+/// Every stage of a `conifer-mode=cylinders` render (the §2 ground truth), in order.
+pub const CYLINDER_STAGES: [&str; 7] = [
+    "coverage", "light", "diffuse", "specular", "ambient", "polygons", "final",
+];
+
+/// The §2 ground truth: the needles as cylinders ([`crate::needles`]);
+/// stages in [`CYLINDER_STAGES`] order. `coverage` is 1 where a needle is the
+/// first hit; `light` the sun's fraction there (0 or 1).
+fn render_cylinders(
+    scene: &crate::section2::TexelScene,
+    w: u32,
+    h: u32,
+    progress: &mut dyn FnMut(&'static str),
+) -> Result<Vec<Stage>, Error> {
+    use crate::needles::NeedlePixel;
+    let px = crate::needles::render(scene, w, h)?;
+    let v3 = |f: &dyn Fn(&NeedlePixel) -> glam::Vec3| -> Vec<f32> {
+        px.iter()
+            .flat_map(|p| {
+                let c = f(p);
+                [c.x, c.y, c.z]
+            })
+            .collect()
+    };
+    let mut out = Vec::with_capacity(7);
+    out.push(scalar_stage(
+        "coverage",
+        w,
+        h,
+        px.iter().map(|p| p.coverage).collect(),
+        |x| x,
+    ));
+    progress("coverage");
+    out.push(scalar_stage(
+        "light",
+        w,
+        h,
+        px.iter().map(|p| p.light).collect(),
+        |x| x,
+    ));
+    progress("light");
+    for (name, f) in [
+        (
+            "diffuse",
+            &(|p: &NeedlePixel| p.diffuse) as &dyn Fn(&NeedlePixel) -> glam::Vec3,
+        ),
+        ("specular", &|p: &NeedlePixel| p.specular),
+        ("ambient", &|p: &NeedlePixel| p.ambient),
+        ("polygons", &|p: &NeedlePixel| p.polygon),
+        ("final", &|p: &NeedlePixel| p.color),
     ] {
         out.push(rgb_stage(name, w, h, v3(f)));
         progress(name);
@@ -588,4 +648,99 @@ pub fn recommended_comparison(stage: &Stage) -> (&'static str, f64, &'static str
         "depth" => ("threshold", 0.05, "1%"),
         _ => ("fuzzy", 0.02, "1%"),
     }
+}
+
+/// Box-filter the `final` stage of a render made at `n` samples per pixel
+/// edge (`supersample`, [`Settings::sampled`]) down to `width × height`:
+/// every output pixel is the mean of its `n × n` samples (F32: summed in
+/// f64 in row-major order, then rounded to f32; U8: the integer mean rounded
+/// half up). The sampled image stays as stage `final-samples`, just before
+/// `final`; every other stage keeps the sampled resolution. With `n = 1`
+/// the stages are returned unchanged.
+pub fn resolve_supersample(
+    mut stages: Vec<Stage>,
+    n: u32,
+    width: u32,
+    height: u32,
+) -> Result<Vec<Stage>, Error> {
+    if n <= 1 {
+        return Ok(stages);
+    }
+    let Some(at) = stages.iter().position(|s| s.name == "final") else {
+        return Err(Error::Degenerate(alloc::string::String::from(
+            "a supersampled render has no final stage",
+        )));
+    };
+    let src = &stages[at];
+    if src.width != width * n || src.height != height * n {
+        return Err(Error::Degenerate(alloc::format!(
+            "final stage is {}x{}, expected {}x{} samples",
+            src.width,
+            src.height,
+            width * n,
+            height * n
+        )));
+    }
+    let ch = src.data.channels() as usize;
+    let sw = src.width as usize;
+    let (w, h, n) = (width as usize, height as usize, n as usize);
+    let data = match &src.data {
+        StageData::F32 { data, .. } => {
+            let mut out = Vec::with_capacity(w * h * ch);
+            for y in 0..h {
+                for x in 0..w {
+                    for c in 0..ch {
+                        let mut sum = 0.0f64;
+                        for sy in 0..n {
+                            for sx in 0..n {
+                                sum += data[((y * n + sy) * sw + x * n + sx) * ch + c] as f64;
+                            }
+                        }
+                        out.push((sum / (n * n) as f64) as f32);
+                    }
+                }
+            }
+            StageData::F32 {
+                channels: ch as u8,
+                data: out,
+            }
+        }
+        StageData::U8 { data, .. } => {
+            let mut out = Vec::with_capacity(w * h * ch);
+            for y in 0..h {
+                for x in 0..w {
+                    for c in 0..ch {
+                        let mut sum = 0u64;
+                        for sy in 0..n {
+                            for sx in 0..n {
+                                sum += data[((y * n + sy) * sw + x * n + sx) * ch + c] as u64;
+                            }
+                        }
+                        let nn = (n * n) as u64;
+                        out.push(((sum + nn / 2) / nn) as u8);
+                    }
+                }
+            }
+            StageData::U8 {
+                channels: ch as u8,
+                data: out,
+            }
+        }
+    };
+    let view = match &data {
+        StageData::F32 { data, .. } => data.iter().map(|c| to_u8(*c)).collect(),
+        StageData::U8 { data, .. } => data.clone(),
+    };
+    stages[at].name = "final-samples";
+    stages.insert(
+        at + 1,
+        Stage {
+            name: "final",
+            width,
+            height,
+            data,
+            view,
+        },
+    );
+    Ok(stages)
 }

@@ -27,7 +27,7 @@ fn scenes_lists_the_built_in_scenes() {
     assert!(o.status.success());
     assert_eq!(
         String::from_utf8_lossy(&o.stdout),
-        "broadleaf\npoplars-sunset\nwillow-sunshine\nbroadleaf-1m\npine\nneedle-bundle\nforest\noverlap\nlandscape\n"
+        "broadleaf\npoplars-sunset\nwillow-sunshine\nbroadleaf-1m\npine\nneedle-bundle\nforest\noverlap\nlandscape\nfar-tree\n"
     );
 }
 
@@ -257,7 +257,7 @@ fn tradeoff_writes_csv_plot_images_and_index() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs"
+        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds"
     );
     assert!(
         lines[1].starts_with("1,") && lines[2].starts_with("0.5,"),

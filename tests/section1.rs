@@ -450,17 +450,78 @@ fn each_condition_alone_decides_some_pixel() {
             continue;
         }
         let t = shadow_test(sc.position[i], id, &sz_small);
-        if t == (ShadowTest {
-            c1: false,
-            c2: false,
-            c3: true,
-        }) {
-            assert!(is_lit(t));
+        let (x_w, y_w, _) = sylva::gl::window_from_clip(
+            sz_small.clip_from_world * sc.position[i].extend(1.0),
+            sz_small.viewport,
+        );
+        let off_map = c3_outside_sz(x_w, y_w, 64, 64);
+        assert_eq!(t.c3, off_map || c3_empty_sz_texel_at(&sz_small, x_w, y_w));
+        if t.c3 {
+            assert!(is_lit(t) && !t.c1 && !t.c2);
+        }
+        // Off the map nothing can shade a ground point: the sun reaches it.
+        if off_map {
             assert!(sun_reaches(sc.position[i]));
             c3_alone += 1;
         }
     }
     assert!(c3_alone > 100, "C3 alone {c3_alone}");
+}
+
+fn c3_empty_sz_texel_at(sz: &sylva::section1::SzBuffer, x_w: f64, y_w: f64) -> bool {
+    let i = sylva::gl::image_index(x_w.floor() as u32, y_w.floor() as u32, sz.viewport);
+    c3_empty_sz_texel(id_at(&sz.ids, i))
+}
+
+/// C3's reading in depth (A17): one ground triangle cannot shade itself,
+/// so with an SZ-buffer fitted to a small box around the origin (the
+/// `far-tree` scene drawn as a volume: its §1 layer is the ground alone)
+/// no pixel is in shadow, not even ground beyond the SZ far plane. Without
+/// the empty-texel reading a band of ground behind the box was shadowed.
+#[test]
+fn ground_beyond_the_sz_far_plane_is_lit() {
+    let mut s = sylva::scenes::default_settings("far-tree").unwrap();
+    let l = sylva::scenes::far_tree(&s).unwrap();
+    assert!(l.polygons.mesh.triangles.len() == 1, "the ground alone");
+    let m = sylva::section1::light_clip_from_bounds(
+        l.polygons.light.to_light,
+        l.sz_bounds.0,
+        l.sz_bounds.1,
+    );
+    let sz = sylva::section1::sz_pass_with(
+        &l.polygons,
+        2048,
+        &mut sylva::section1::Workspace::default(),
+        m,
+    )
+    .unwrap();
+    let sc = s2_sc_buffer(
+        &l.polygons,
+        Viewport {
+            width: 320,
+            height: 240,
+        },
+    )
+    .unwrap();
+    let mut beyond = 0;
+    for i in 0..sc.position.len() {
+        if id_at(&sc.ids, i) == 0 {
+            continue;
+        }
+        let (x_w, y_w, z_w) = sylva::gl::window_from_clip(
+            sz.clip_from_world * sc.position[i].extend(1.0),
+            sz.viewport,
+        );
+        if !c3_outside_sz(x_w, y_w, 2048, 2048) && z_w > 1.0 {
+            beyond += 1;
+        }
+    }
+    assert!(
+        beyond > 0,
+        "the test needs ground beyond the far plane inside the map"
+    );
+    let mask = shadow_mask(&sc, &sz);
+    assert_eq!(mask.iter().filter(|m| **m != 0).count(), 0);
 }
 
 fn random_pixmap(w: u32, h: u32, rng: &mut Pcg32) -> Pixmap {

@@ -284,6 +284,7 @@ fn box_scene(boxes: Vec<TexelBox>, grids: Vec<TexelGrid>, eye: Vec3, target: Vec
         polygons,
         grids,
         boxes,
+        needles: Vec::new(),
     }
 }
 

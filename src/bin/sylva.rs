@@ -143,7 +143,11 @@ pub(crate) fn render_scene(
     progress: &mut dyn FnMut(&'static str),
 ) -> Result<(sylva::scene::Scene, Vec<Stage>, usize, f64), Usage> {
     let t0 = Instant::now();
-    Ok(match scenes::technique(name)? {
+    let n = settings.supersample;
+    let (width, height) = (settings.width, settings.height);
+    let sampled = settings.sampled()?;
+    let settings = &sampled;
+    let (scene, stages, boxes, build) = match scenes::technique(name)? {
         Technique::Polygons => {
             let scene = scenes::build(name, settings)?;
             let build = t0.elapsed().as_secs_f64();
@@ -158,7 +162,7 @@ pub(crate) fn render_scene(
             (scene.polygons, stages, boxes, build)
         }
         Technique::Landscape => {
-            let l = scenes::landscape(settings)?;
+            let l = scenes::build_landscape(name, settings)?;
             let build = t0.elapsed().as_secs_f64();
             let stages = render_landscape(&l, settings, progress)?;
             let boxes = l.texels.boxes.len() + l.volumes.cells.len();
@@ -171,7 +175,9 @@ pub(crate) fn render_scene(
             let boxes = scene.cells.len();
             (scene.polygons, stages, boxes, build)
         }
-    })
+    };
+    let stages = sylva::stages::resolve_supersample(stages, n, width, height)?;
+    Ok((scene, stages, boxes, build))
 }
 
 fn render(args: &[String]) -> Result<(), Usage> {
@@ -224,7 +230,7 @@ fn export(args: &[String]) -> Result<(), Usage> {
                 (v.polygons.clone(), None, Some(v))
             }
             Technique::Landscape => {
-                let l = scenes::landscape(&settings)?;
+                let l = scenes::build_landscape(name, &settings)?;
                 (l.polygons, Some(l.texels), Some(l.volumes))
             }
         };
@@ -469,10 +475,11 @@ fn tradeoff_cmd(args: &[String]) -> Result<(), Usage> {
         found
     };
     let mut done = Vec::new();
+    let mut cache = tradeoff::RefCache::new();
     for sw in chosen {
         eprintln!("sylva: tradeoff {} ({} on {})", sw.id, sw.knob, sw.scene);
         let vals = if all { None } else { values.clone() };
-        let rows = tradeoff::run_sweep(sw, vals.clone(), &extra, &out)?;
+        let rows = tradeoff::run_sweep(sw, vals.clone(), &extra, &out, &mut cache)?;
         let _ = rows;
         done.push((sw, vals.unwrap_or_else(|| sw.values.clone())));
     }

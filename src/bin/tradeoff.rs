@@ -22,6 +22,11 @@ pub struct Sweep {
     pub reference: Vec<(&'static str, &'static str)>,
     /// Settings every run of the sweep shares.
     pub base: Vec<(&'static str, &'static str)>,
+    /// The reference is rendered again at each value (the knob moves the
+    /// scene itself, as `distance` does), else once.
+    pub paired: bool,
+    /// Errors are measured inside the tree's screen box only (`far-tree`).
+    pub roi: bool,
 }
 
 fn v(xs: &[&str]) -> Vec<String> {
@@ -32,6 +37,14 @@ fn v(xs: &[&str]) -> Vec<String> {
 pub fn sweeps() -> Vec<Sweep> {
     let small = vec![("width", "320"), ("height", "240")];
     let tiny = vec![("width", "160"), ("height", "120")];
+    // The §2 ground truth: the needles as cylinders, 8 × 8 rays per pixel.
+    let cylinders = vec![("conifer-mode", "cylinders"), ("supersample", "8")];
+    // The §3 ground truth: the tree's full polygons, 8 × 8 samples, exact shadows.
+    let far_truth = vec![
+        ("far-fraction", FAR_NEVER),
+        ("supersample", "8"),
+        ("shadow-mode", "exact"),
+    ];
     vec![
         Sweep {
             id: "sz-size",
@@ -40,6 +53,8 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["256", "512", "1024", "2048", "4096"]),
             reference: vec![("shadow-mode", "exact")],
             base: small.clone(),
+            paired: false,
+            roi: false,
         },
         Sweep {
             id: "pcf-kernel",
@@ -48,6 +63,8 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["1", "3", "5", "7"]),
             reference: vec![("shadow-mode", "exact")],
             base: small.clone(),
+            paired: false,
+            roi: false,
         },
         Sweep {
             id: "texel-step",
@@ -56,6 +73,8 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["2", "1", "0.5", "0.25"]),
             reference: vec![("step", "0.0625")],
             base: tiny.clone(),
+            paired: false,
+            roi: false,
         },
         Sweep {
             id: "shadow-step",
@@ -64,6 +83,8 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["4", "2", "1", "0.5"]),
             reference: vec![("shadow-step", "0.125")],
             base: tiny.clone(),
+            paired: false,
+            roi: false,
         },
         Sweep {
             id: "texel-resolution",
@@ -72,6 +93,8 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["4", "8", "16", "32"]),
             reference: vec![("texel-resolution", "64")],
             base: tiny.clone(),
+            paired: false,
+            roi: false,
         },
         Sweep {
             id: "volume-step",
@@ -80,6 +103,8 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["2", "1", "0.5", "0.25"]),
             reference: vec![("step", "0.0625")],
             base: vec![("width", "160"), ("height", "120"), ("trees", "100")],
+            paired: false,
+            roi: false,
         },
         Sweep {
             id: "volume-resolution",
@@ -88,6 +113,8 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["8", "16", "32", "64"]),
             reference: vec![("volume-resolution", "128")],
             base: vec![("width", "160"), ("height", "120"), ("trees", "100")],
+            paired: false,
+            roi: false,
         },
         Sweep {
             id: "level-bias",
@@ -96,9 +123,74 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["2", "1", "0", "-1"]),
             reference: vec![("level-bias", "-4")],
             base: vec![("width", "160"), ("height", "120"), ("trees", "100")],
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "supersample",
+            scene: "broadleaf",
+            knob: "supersample",
+            values: v(&["1", "2", "3", "4", "6"]),
+            reference: vec![("supersample", "16")],
+            base: tiny.clone(),
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "needles-texel-resolution",
+            scene: "needle-bundle",
+            knob: "texel-resolution",
+            values: v(&["8", "16", "32", "64"]),
+            reference: cylinders.clone(),
+            base: tiny.clone(),
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "needles-gamma",
+            scene: "needle-bundle",
+            knob: "gamma",
+            values: v(&["10", "20", "40", "80", "160"]),
+            reference: cylinders.clone(),
+            base: tiny.clone(),
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "needles-supersample",
+            scene: "needle-bundle",
+            knob: "supersample",
+            values: v(&["1", "2", "4"]),
+            reference: cylinders.clone(),
+            base: tiny.clone(),
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "far-tree-volumes",
+            scene: "far-tree",
+            knob: "distance",
+            values: v(&["75", "150", "300", "600"]),
+            reference: far_truth.clone(),
+            base: vec![("far-fraction", "1")],
+            paired: true,
+            roi: true,
+        },
+        Sweep {
+            id: "far-tree-polygons",
+            scene: "far-tree",
+            knob: "distance",
+            values: v(&["75", "150", "300", "600"]),
+            reference: far_truth.clone(),
+            base: vec![("far-fraction", FAR_NEVER)],
+            paired: true,
+            roi: true,
         },
     ]
 }
+
+/// A `far-fraction` below every tree's screen fraction: every tree is near.
+pub const FAR_NEVER: &str = "0.000001";
 
 fn values_01(st: &Stage) -> Vec<f32> {
     match &st.data {
@@ -111,6 +203,10 @@ fn stage<'a>(stages: &'a [Stage], name: &str) -> Option<&'a Stage> {
     stages.iter().find(|s| s.name == name)
 }
 
+/// Reference renders already made in this run, by scene and settings (a
+/// reference shared by two sweeps is rendered once; its time is the first's).
+pub type RefCache = std::collections::BTreeMap<String, (Vec<Stage>, f64)>;
+
 /// One row of the CSV.
 pub struct Row {
     value: String,
@@ -119,6 +215,7 @@ pub struct Row {
     max_error: f64,
     over: f64,
     shadow_diff: Option<f64>,
+    reference_seconds: f64,
 }
 
 fn settings_for(
@@ -154,12 +251,80 @@ fn png_of(path: &Path, st: &Stage) -> Result<(), Usage> {
     .map_err(|e| Usage(format!("{}: {e}", path.display())))
 }
 
-/// Run one sweep into `dir/<id>/`: `sweep.csv`, `plot.svg`, `final-<value>.png`, `reference.png`.
+/// The tree's screen box in `far-tree` (pixels `[x0, y0, x1, y1)`, top row
+/// 0), one pixel wider on every side.
+fn tree_rect(s: &Settings) -> Result<[u32; 4], Usage> {
+    let (_, lo, hi, cam) = sylva::scenes::far_tree_setup(s)?;
+    let m = cam.clip_from_world(s.width as f32 / s.height as f32);
+    let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+    for c in 0..8 {
+        let p = glam::Vec3::new(
+            if c & 1 == 0 { lo.x } else { hi.x },
+            if c & 2 == 0 { lo.y } else { hi.y },
+            if c & 4 == 0 { lo.z } else { hi.z },
+        );
+        let q = m * p.extend(1.0);
+        let (x, y) = (q.x / q.w, q.y / q.w);
+        let (col, row) = (
+            (x + 1.0) * 0.5 * s.width as f32,
+            (1.0 - y) * 0.5 * s.height as f32,
+        );
+        x0 = x0.min(col);
+        x1 = x1.max(col);
+        y0 = y0.min(row);
+        y1 = y1.max(row);
+    }
+    let clamp = |v: f32, hi: u32| (v.max(0.0) as u32).min(hi);
+    Ok([
+        clamp(x0 - 1.0, s.width),
+        clamp(y0 - 1.0, s.height),
+        clamp(x1 + 2.0, s.width),
+        clamp(y1 + 2.0, s.height),
+    ])
+}
+
+struct Errors {
+    rmse: f64,
+    max_error: f64,
+    over: f64,
+}
+
+/// RMSE over every channel, largest error and fraction of pixels over 1/255
+/// of `c` against `r`, inside `rect` (the whole image when `None`).
+fn errors(r: &Stage, c: &Stage, rect: Option<[u32; 4]>) -> Errors {
+    let (rv, cv) = (values_01(r), values_01(c));
+    let ch = r.data.channels() as usize;
+    let [x0, y0, x1, y1] = rect.unwrap_or([0, 0, r.width, r.height]);
+    let (mut sq, mut max, mut over, mut n) = (0.0f64, 0.0f64, 0usize, 0usize);
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = (y * r.width + x) as usize * ch;
+            let mut worst = 0.0f64;
+            for k in 0..ch {
+                let d = (rv[i + k] as f64 - cv[i + k] as f64).abs();
+                sq += d * d;
+                worst = worst.max(d);
+            }
+            max = max.max(worst);
+            over += (worst > 1.0 / 255.0) as usize;
+            n += 1;
+        }
+    }
+    Errors {
+        rmse: (sq / (n * ch).max(1) as f64).sqrt(),
+        max_error: max,
+        over: over as f64 / n.max(1) as f64,
+    }
+}
+
+/// Run one sweep into `dir/<id>/`: `sweep.csv`, `plot.svg`, `final-<value>.png`,
+/// `reference.png` (and `reference-<value>.png` for a paired sweep).
 pub fn run_sweep(
     sw: &Sweep,
     values: Option<Vec<String>>,
     extra: &[(String, String)],
     dir: &Path,
+    cache: &mut RefCache,
 ) -> Result<Vec<Row>, Usage> {
     let out = dir.join(sw.id);
     std::fs::create_dir_all(&out).map_err(|e| Usage(format!("{}: {e}", out.display())))?;
@@ -167,15 +332,29 @@ pub fn run_sweep(
     if sw.knob == "pcf-kernel" {
         base.push(("shadow-mode", "pcf"));
     }
-    let mut ref_pairs = base.clone();
-    ref_pairs.extend(sw.reference.iter().copied());
-    let rs = settings_for(sw.scene, &ref_pairs, extra)?;
-    let (ref_stages, ref_secs) = run(sw.scene, &rs)?;
-    let ref_final =
-        stage(&ref_stages, "final").ok_or_else(|| Usage(String::from("no final stage")))?;
-    png_of(&out.join("reference.png"), ref_final)?;
-    let rv = values_01(ref_final);
-    let ref_mask = stage(&ref_stages, "shadow-mask").map(values_01);
+    let mut reference = |value: Option<&str>| -> Result<(Vec<Stage>, f64), Usage> {
+        let mut pairs = base.clone();
+        if let Some(v) = value {
+            pairs.push((sw.knob, v));
+        }
+        pairs.extend(sw.reference.iter().copied());
+        let rs = settings_for(sw.scene, &pairs, extra)?;
+        let key = format!("{} {:?}", sw.scene, rs.entries());
+        if let Some(hit) = cache.get(&key) {
+            return Ok(hit.clone());
+        }
+        let made = run(sw.scene, &rs)?;
+        cache.insert(key, made.clone());
+        Ok(made)
+    };
+    let single = if sw.paired {
+        None
+    } else {
+        let (stages, secs) = reference(None)?;
+        let f = stage(&stages, "final").ok_or_else(|| Usage(String::from("no final stage")))?;
+        png_of(&out.join("reference.png"), f)?;
+        Some((stages, secs))
+    };
     let mut rows = Vec::new();
     for value in values.unwrap_or_else(|| sw.values.clone()) {
         let mut pairs = base.clone();
@@ -184,25 +363,29 @@ pub fn run_sweep(
         let (stages, secs) = run(sw.scene, &s)?;
         let fin = stage(&stages, "final").ok_or_else(|| Usage(String::from("no final stage")))?;
         png_of(&out.join(format!("final-{value}.png")), fin)?;
-        let cv = values_01(fin);
-        let (mut sq, mut max) = (0.0f64, 0.0f64);
-        let ch = fin.data.channels() as usize;
-        let mut over = 0usize;
-        for (px_r, px_c) in rv.chunks(ch).zip(cv.chunks(ch)) {
-            let mut worst = 0.0f64;
-            for (a, b) in px_r.iter().zip(px_c) {
-                let d = (*a as f64 - *b as f64).abs();
-                sq += d * d;
-                worst = worst.max(d);
+        let paired_ref;
+        let (ref_stages, ref_secs) = match &single {
+            Some((st, secs)) => (st, *secs),
+            None => {
+                paired_ref = reference(Some(&value))?;
+                let f = stage(&paired_ref.0, "final")
+                    .ok_or_else(|| Usage(String::from("no final stage")))?;
+                png_of(&out.join(format!("reference-{value}.png")), f)?;
+                if value == sw.values[sw.values.len() / 2] {
+                    png_of(&out.join("reference.png"), f)?;
+                }
+                (&paired_ref.0, paired_ref.1)
             }
-            max = max.max(worst);
-            if worst > 1.0 / 255.0 {
-                over += 1;
-            }
-        }
-        let pixels = (rv.len() / ch).max(1);
-        let shadow_diff = match (&ref_mask, stage(&stages, "shadow-mask").map(values_01)) {
-            (Some(r), Some(c)) => Some(
+        };
+        let ref_final =
+            stage(ref_stages, "final").ok_or_else(|| Usage(String::from("no final stage")))?;
+        let rect = if sw.roi { Some(tree_rect(&s)?) } else { None };
+        let e = errors(ref_final, fin, rect);
+        let shadow_diff = match (
+            stage(ref_stages, "shadow-mask").map(values_01),
+            stage(&stages, "shadow-mask").map(values_01),
+        ) {
+            (Some(r), Some(c)) if r.len() == c.len() => Some(
                 r.iter()
                     .zip(&c)
                     .filter(|(a, b)| (**a > 0.5) != (**b > 0.5))
@@ -214,36 +397,48 @@ pub fn run_sweep(
         rows.push(Row {
             value,
             seconds: secs,
-            rmse: (sq / rv.len().max(1) as f64).sqrt(),
-            max_error: max,
-            over: over as f64 / pixels as f64,
+            rmse: e.rmse,
+            max_error: e.max_error,
+            over: e.over,
             shadow_diff,
+            reference_seconds: ref_secs,
         });
     }
-    let mut csv =
-        String::from("value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs\n");
+    let mut csv = String::from(
+        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds\n",
+    );
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{:.6},{:.6e},{:.6e},{:.6},{}",
+            "{},{:.6},{:.6e},{:.6e},{:.6},{},{:.6}",
             r.value,
             r.seconds,
             r.rmse,
             r.max_error,
             r.over,
             r.shadow_diff
-                .map_or(String::from(""), |d| format!("{d:.6}"))
+                .map_or(String::from(""), |d| format!("{d:.6}")),
+            r.reference_seconds
         );
     }
     let _ = writeln!(
         csv,
-        "# reference: {} ({:.3} s)",
+        "# reference: {}{}{}",
         sw.reference
             .iter()
             .map(|(k, v)| format!("{k}={v}"))
             .collect::<Vec<_>>()
             .join(" "),
-        ref_secs
+        if sw.paired {
+            format!(" at each {}", sw.knob)
+        } else {
+            String::new()
+        },
+        if sw.roi {
+            "; errors inside the tree's screen box"
+        } else {
+            ""
+        }
     );
     std::fs::write(out.join("sweep.csv"), csv).map_err(|e| Usage(format!("{e}")))?;
     std::fs::write(out.join("plot.svg"), svg(sw, &rows)).map_err(|e| Usage(format!("{e}")))?;
