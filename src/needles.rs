@@ -118,8 +118,7 @@ pub fn capsules(scene: &TexelScene) -> Result<Vec<Capsule>, Error> {
     let mut needle = 0u32;
     for (bi, bx) in scene.boxes.iter().enumerate() {
         let grid = &scene.grids[bx.grid];
-        let needles = scene.needles.get(bx.grid).filter(|n| !n.is_empty());
-        let Some(needles) = needles else {
+        let Some(needles) = scene.needles.get(bx.grid) else {
             return Err(Error::Degenerate(alloc::format!(
                 "conifer-mode=cylinders: texel box {bi} uses grid {} whose needles are not known",
                 bx.grid

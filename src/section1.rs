@@ -573,7 +573,7 @@ pub fn c3_outside_sz(x_w: f64, y_w: f64, width: u32, height: u32) -> bool {
 }
 
 /// Paper C3 (§1.2), sylva's reading of "outside the SZ-buffer" in depth
-/// (A17, `spec/decisions.md`): the SZ texel the point projects to holds no
+/// (A3, `spec/decisions.md`): the SZ texel the point projects to holds no
 /// polygon (IDcolor 0, the clear value). Within the SZ view volume C1 already
 /// lights such a point (its depth is nearer than the clear depth 1); the
 /// reading matters for a point beyond the far plane, whose own polygon was

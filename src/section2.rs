@@ -416,9 +416,9 @@ pub struct TexelScene {
     pub grids: Vec<TexelGrid>,
     /// Texel boxes.
     pub boxes: Vec<TexelBox>,
-    /// For each grid, the needles it was rasterised from (reference space;
-    /// empty when unknown, as for grass): the §2 ground truth draws them
-    /// ([`crate::needles`]).
+    /// For the first grids, the needles each was rasterised from (reference
+    /// space): the §2 ground truth draws them ([`crate::needles`]). Grids past
+    /// the end (grass) have none known.
     pub needles: Vec<Vec<Needle>>,
 }
 

@@ -257,7 +257,7 @@ fn tradeoff_writes_csv_plot_images_and_index() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds"
+        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds,bias"
     );
     assert!(
         lines[1].starts_with("1,") && lines[2].starts_with("0.5,"),
@@ -288,4 +288,73 @@ fn tradeoff_writes_csv_plot_images_and_index() {
     ]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(stderr(&bad).contains("no sweep"));
+}
+
+fn read_png(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let img = image::open(path).unwrap().to_rgb8();
+    (img.width(), img.height(), img.into_raw())
+}
+
+/// `supersample=2` at 40×30 is the 2×2 box filter (integer mean, rounded
+/// half up) of the same scene rendered at 80×60, computed here from that
+/// render's `final.png`; the sampled image is kept as `final-samples.png`.
+/// A side over 16384 samples is refused, naming the setting.
+#[test]
+fn supersample_is_the_box_filter_of_the_larger_render() {
+    let dir = temp_dir("supersample");
+    let d = dir.to_str().unwrap();
+    let big = dir.join("big");
+    let o = sylva(&[
+        "render",
+        "broadleaf",
+        "--set",
+        "width=80",
+        "--set",
+        "height=60",
+        "--out",
+        big.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = sylva(&[
+        "render",
+        "broadleaf",
+        "--set",
+        "width=40",
+        "--set",
+        "height=30",
+        "--set",
+        "supersample=2",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (bw, bh, b) = read_png(&big.join("broadleaf/final.png"));
+    let (w, h, f) = read_png(&dir.join("broadleaf/final.png"));
+    assert_eq!((bw, bh, w, h), (80, 60, 40, 30));
+    let (_, _, samples) = read_png(&dir.join("broadleaf/final-samples.png"));
+    assert_eq!(samples, b, "the samples are the 80×60 render");
+    let mut differs = 0;
+    for y in 0..30usize {
+        for x in 0..40usize {
+            for c in 0..3usize {
+                let at = |sx: usize, sy: usize| b[((2 * y + sy) * 80 + 2 * x + sx) * 3 + c] as u32;
+                let mean = (at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1) + 2) / 4;
+                assert_eq!(f[(y * 40 + x) * 3 + c] as u32, mean, "pixel {x},{y}");
+                differs += (at(0, 0) != at(1, 1)) as u32;
+            }
+        }
+    }
+    assert!(differs > 100, "the test needs edges inside pixels");
+    let o = sylva(&[
+        "render",
+        "broadleaf",
+        "--set",
+        "width=10000",
+        "--set",
+        "supersample=2",
+        "--out",
+        d,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("supersample"), "{}", stderr(&o));
 }

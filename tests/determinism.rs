@@ -138,3 +138,69 @@ fn volume_renders_give_identical_digests() {
     };
     assert_eq!(d(), d());
 }
+
+/// The box filter of `supersample` by hand: a 2×2 F32 final of one channel
+/// triple per sample, (0.1, 0.2, 0.3, 0.4) → 0.25 (summed in f64, rounded
+/// once); a U8 final (1, 2, 2, 2) → 7/4 rounds to 2, (1, 1, 2, 2) → 1.5 rounds
+/// half up to 2, (0, 0, 0, 1) → 0. The sampled stage stays as `final-samples`.
+#[test]
+fn supersample_box_filter_by_hand() {
+    use sylva::stages::{resolve_supersample, Stage, StageData};
+    let f32_final = Stage {
+        name: "final",
+        width: 2,
+        height: 2,
+        data: StageData::F32 {
+            channels: 3,
+            data: [0.1f32, 0.2, 0.3, 0.4]
+                .iter()
+                .flat_map(|v| [*v, 1.0, 0.0])
+                .collect(),
+        },
+        view: vec![0; 12],
+    };
+    let out = resolve_supersample(vec![f32_final], 2, 1, 1).unwrap();
+    assert_eq!(
+        out.iter().map(|s| s.name).collect::<Vec<_>>(),
+        ["final-samples", "final"]
+    );
+    let want = ((0.1f32 as f64 + 0.2f32 as f64 + 0.3f32 as f64 + 0.4f32 as f64) / 4.0) as f32;
+    assert_eq!(
+        out[1].data,
+        StageData::F32 {
+            channels: 3,
+            data: vec![want, 1.0, 0.0]
+        }
+    );
+    assert_eq!((out[1].width, out[1].height), (1, 1));
+    let u8_final = Stage {
+        name: "final",
+        width: 2,
+        height: 2,
+        data: StageData::U8 {
+            channels: 3,
+            data: vec![1, 1, 0, 2, 1, 0, 2, 2, 0, 2, 2, 1],
+        },
+        view: vec![0; 12],
+    };
+    let out = resolve_supersample(vec![u8_final], 2, 1, 1).unwrap();
+    assert_eq!(
+        out[1].data,
+        StageData::U8 {
+            channels: 3,
+            data: vec![2, 2, 0]
+        }
+    );
+    // A final of the wrong size is refused, not read out of bounds.
+    let wrong = Stage {
+        name: "final",
+        width: 3,
+        height: 2,
+        data: StageData::U8 {
+            channels: 3,
+            data: vec![0; 18],
+        },
+        view: vec![0; 18],
+    };
+    assert!(resolve_supersample(vec![wrong], 2, 1, 1).is_err());
+}

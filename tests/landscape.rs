@@ -214,3 +214,52 @@ fn crossing_the_threshold_changes_only_that_tree() {
     }
     assert!(changed > 0, "the tree's pixels change");
 }
+
+/// `far-tree` (the §3 ground truth): the polygons are the tree the volume is
+/// filtered from: they fill the volume's box (their top is its top, their
+/// widest reach its half side); the screen fraction follows the pinhole
+/// closed form `H / (2 (D − h) tan(fov/2))` for the box's near face (`h` its
+/// half side) within 3 % (the eye looks slightly up from 1.7 m); 40 m is near (polygons), 150 m far (a volume), and a tiny
+/// `far-fraction` or `far-fraction=1` forces either at any distance.
+#[test]
+fn far_tree_is_one_tree_two_ways() {
+    let mut s = scenes::default_settings("far-tree").unwrap();
+    s.apply("width", "160").unwrap();
+    s.apply("height", "120").unwrap();
+    let (_, lo, hi, _) = scenes::far_tree_setup(&s).unwrap();
+    for (d, tech) in [("40", "polygons"), ("150", "volumes")] {
+        s.apply("distance", d).unwrap();
+        let l = scenes::far_tree(&s).unwrap();
+        let t = &l.polygons.trees[0];
+        assert_eq!(t.technique, tech, "at {d} m");
+        let near_face = d.parse::<f32>().unwrap() - hi.z;
+        let closed = hi.y / (2.0 * near_face * (22.5f32).to_radians().tan());
+        assert!(
+            (t.screen_fraction / closed - 1.0).abs() < 0.03,
+            "{} vs {closed}",
+            t.screen_fraction
+        );
+    }
+    s.apply("far-fraction", "0.000001").unwrap();
+    let l = scenes::far_tree(&s).unwrap();
+    assert_eq!(l.polygons.trees[0].technique, "polygons");
+    assert!(l.volumes.cells.is_empty());
+    let m = &l.polygons.mesh;
+    let (mut top, mut reach) = (0.0f32, 0.0f32);
+    for t in &m.triangles[1..] {
+        for v in t.v {
+            let p = m.positions[v as usize];
+            top = top.max(p.y);
+            reach = reach.max(p.x.abs()).max(p.z.abs());
+        }
+    }
+    assert_eq!(top, hi.y);
+    assert_eq!(reach, hi.x);
+    assert_eq!(lo.x, -hi.x);
+    s.apply("far-fraction", "1").unwrap();
+    s.apply("distance", "40").unwrap();
+    let l = scenes::far_tree(&s).unwrap();
+    assert_eq!(l.polygons.trees[0].technique, "volumes");
+    assert_eq!(l.polygons.mesh.triangles.len(), 1, "the ground alone");
+    assert_eq!(l.volumes.volumes[0].size, hi - lo);
+}

@@ -473,7 +473,7 @@ fn c3_empty_sz_texel_at(sz: &sylva::section1::SzBuffer, x_w: f64, y_w: f64) -> b
     c3_empty_sz_texel(id_at(&sz.ids, i))
 }
 
-/// C3's reading in depth (A17): one ground triangle cannot shade itself,
+/// C3's reading in depth (A3): one ground triangle cannot shade itself,
 /// so with an SZ-buffer fitted to a small box around the origin (the
 /// `far-tree` scene drawn as a volume: its §1 layer is the ground alone)
 /// no pixel is in shadow, not even ground beyond the SZ far plane. Without

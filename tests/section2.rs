@@ -562,3 +562,166 @@ fn extreme_steps_rays_along_faces_eye_inside_and_flat_boxes() {
     assert!(finite(&r));
     assert_eq!(r.transparency, 1.0);
 }
+
+// ---- The §2 ground truth: needles as cylinders (src/needles.rs) -------------
+
+use sylva::needles::{capsules, ray_capsule, Capsule, NEEDLE_PIECES};
+
+fn capsule(a: Vec3, b: Vec3, r: f32) -> Capsule {
+    Capsule {
+        a,
+        b,
+        r,
+        needle: 0,
+        kd: 1.0,
+        ks: 0.0,
+        color: [1.0, 1.0, 1.0].into(),
+        shininess: 1.0,
+    }
+}
+
+/// Ray–capsule against hand-computed entries: the side (t = 5 − r), an end
+/// sphere off the side (t = 5 − √(r² − 0.05²)), along the axis (t = 5 − 1 −
+/// r), a miss, a ray from inside (no entry), and a thin needle 1 km away
+/// (the f64 solve keeps f32's precision of the answer).
+#[test]
+fn ray_capsule_by_hand() {
+    let c = capsule(Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), 0.1);
+    let down = Vec3::new(0.0, 0.0, -1.0);
+    assert_relative_eq!(
+        ray_capsule(Vec3::new(0.0, 0.0, 5.0), down, &c).unwrap(),
+        4.9,
+        epsilon = 1e-6
+    );
+    let cap = 5.0 - (0.01f64 - 0.0025).sqrt();
+    assert_relative_eq!(
+        ray_capsule(Vec3::new(1.05, 0.0, 5.0), down, &c).unwrap(),
+        cap as f32,
+        epsilon = 1e-6
+    );
+    assert_relative_eq!(
+        ray_capsule(Vec3::new(5.0, 0.0, 0.0), Vec3::new(-1.0, 0.0, 0.0), &c).unwrap(),
+        3.9,
+        epsilon = 1e-6
+    );
+    assert_eq!(ray_capsule(Vec3::new(1.2, 0.0, 5.0), down, &c), None);
+    assert_eq!(ray_capsule(Vec3::new(0.0, 0.0, 0.0), down, &c), None);
+    let thin = capsule(Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), 0.001);
+    let t = ray_capsule(Vec3::new(0.0, 0.0, 1000.0), down, &thin).unwrap();
+    assert!((t as f64 - 999.999).abs() < 1e-4, "{t}");
+}
+
+fn parallelepiped(origin: Vec3, size: Vec3, grid: usize) -> TexelBox {
+    let mut corners = [Vec3::ZERO; 8];
+    for (i, c) in corners.iter_mut().enumerate() {
+        let q = Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32);
+        *c = origin + q * size;
+    }
+    TexelBox { corners, grid }
+}
+
+fn needle(a: Vec3, b: Vec3, radius: f32) -> Needle {
+    Needle {
+        a,
+        b,
+        radius,
+        kd: 0.8,
+        ks: 0.2,
+    }
+}
+
+/// A needle's capsules in a box scaled (0.3, 0.5, 2): along w the radius is
+/// `r·√(0.3·0.5·2/2) = r·√0.15`, along u it is `r·√(0.3·0.5·2/0.3) = r`;
+/// the pieces chain from the mapped base to the mapped tip, and their side
+/// volume `Σ π r_w² ℓ` is the reference tube's `π r² L` times `det J = 0.3`.
+#[test]
+fn needle_capsules_keep_the_volume() {
+    let size = Vec3::new(0.3, 0.5, 2.0);
+    let bx = parallelepiped(Vec3::new(1.0, 2.0, 3.0), size, 0);
+    let along_w = needle(Vec3::new(0.5, 0.5, 0.1), Vec3::new(0.5, 0.5, 0.9), 0.05);
+    let along_u = needle(Vec3::new(0.1, 0.5, 0.5), Vec3::new(0.9, 0.5, 0.5), 0.05);
+    let grid = rasterize_needles(8, &[along_w, along_u], [1.0, 1.0, 1.0], 24.0);
+    let mut scene = box_scene(vec![bx.clone()], vec![grid], Vec3::ZERO, Vec3::Z);
+    scene.needles = vec![vec![along_w, along_u]];
+    let caps = capsules(&scene).unwrap();
+    assert_eq!(caps.len(), 2 * NEEDLE_PIECES as usize);
+    let (w, u) = caps.split_at(NEEDLE_PIECES as usize);
+    for c in w {
+        assert_relative_eq!(c.r, 0.05 * 0.15f32.sqrt(), epsilon = 1e-6);
+        assert_eq!(c.needle, 0);
+    }
+    for c in u {
+        assert_relative_eq!(c.r, 0.05, epsilon = 1e-6);
+        assert_eq!(c.needle, 1);
+    }
+    assert!(
+        w[0].a.abs_diff_eq(Vec3::new(1.15, 2.25, 3.2), 1e-5),
+        "{}",
+        w[0].a
+    );
+    assert!(
+        w[3].b.abs_diff_eq(Vec3::new(1.15, 2.25, 4.8), 1e-5),
+        "{}",
+        w[3].b
+    );
+    for pair in w.windows(2) {
+        assert_eq!(pair[0].b, pair[1].a);
+    }
+    for (caps, len) in [(w, 0.8f32), (u, 0.8)] {
+        let side: f32 = caps
+            .iter()
+            .map(|c| core::f32::consts::PI * c.r * c.r * (c.b - c.a).length())
+            .sum();
+        let reference = core::f32::consts::PI * 0.05 * 0.05 * len * 0.3;
+        assert_relative_eq!(side, reference, max_relative = 1e-5);
+    }
+    // A grid without its needles is refused by name.
+    scene.needles.clear();
+    let e = capsules(&scene).unwrap_err().to_string();
+    assert!(e.contains("texel box 0") && e.contains("grid 0"), "{e}");
+}
+
+/// One needle along x (radius 0.02 m) seen from 5 m with a 10° field of view
+/// at 200×200: pixel-centre rays at rows 95..=104 of the middle column are
+/// within 0.02 m of its axis (row 95's is 5·0.045·tan 5° = 0.019685 m off,
+/// row 94's 0.024062 m), so exactly 10 rows are covered. Lit from +y with t
+/// along x and the view along +z, sin(t, l) = 1 and the E4 base is 1:
+/// colour = I0·c·Kd + I0·Ks + Ia·c·Kd = 0.8 + 0.2 + 0.3·0.8 = 1.24. A second
+/// needle 0.1 m above it puts it in shadow: 0.3·0.8 = 0.24.
+#[test]
+fn cylinder_render_by_hand() {
+    let bx = parallelepiped(Vec3::splat(-0.5), Vec3::ONE, 0);
+    let low = needle(Vec3::new(0.1, 0.5, 0.5), Vec3::new(0.9, 0.5, 0.5), 0.02);
+    let high = needle(Vec3::new(0.1, 0.6, 0.5), Vec3::new(0.9, 0.6, 0.5), 0.02);
+    let make = |needles: Vec<Needle>| {
+        let grid = rasterize_needles(8, &needles, [1.0, 1.0, 1.0], 24.0);
+        let mut s = box_scene(
+            vec![bx.clone()],
+            vec![grid],
+            Vec3::new(0.0, 0.0, -5.0),
+            Vec3::ZERO,
+        );
+        s.needles = vec![needles];
+        s
+    };
+    let px = sylva::needles::render(&make(vec![low]), 200, 200).unwrap();
+    let covered: Vec<u32> = (0..200)
+        .filter(|row| px[(row * 200 + 100) as usize].coverage == 1.0)
+        .collect();
+    assert_eq!(covered, (95..=104).collect::<Vec<u32>>());
+    let centre = px[100 * 200 + 100];
+    assert_eq!(centre.light, 1.0);
+    assert!(
+        centre.color.abs_diff_eq(Vec3::splat(1.24), 1e-4),
+        "{}",
+        centre.color
+    );
+    let px = sylva::needles::render(&make(vec![low, high]), 200, 200).unwrap();
+    let centre = px[100 * 200 + 100];
+    assert_eq!((centre.coverage, centre.light), (1.0, 0.0));
+    assert!(
+        centre.color.abs_diff_eq(Vec3::splat(0.24), 1e-6),
+        "{}",
+        centre.color
+    );
+}

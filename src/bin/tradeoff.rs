@@ -147,12 +147,12 @@ pub fn sweeps() -> Vec<Sweep> {
             roi: false,
         },
         Sweep {
-            id: "needles-gamma",
+            id: "needles-gamma-matched",
             scene: "needle-bundle",
             knob: "gamma",
             values: v(&["10", "20", "40", "80", "160"]),
-            reference: cylinders.clone(),
-            base: tiny.clone(),
+            reference: vec![("conifer-mode", "cylinders")],
+            base: vec![("width", "160"), ("height", "120"), ("supersample", "8")],
             paired: false,
             roi: false,
         },
@@ -163,6 +163,50 @@ pub fn sweeps() -> Vec<Sweep> {
             values: v(&["1", "2", "4"]),
             reference: cylinders.clone(),
             base: tiny.clone(),
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "pine-texel-resolution",
+            scene: "pine",
+            knob: "texel-resolution",
+            values: v(&["4", "8", "16", "32"]),
+            reference: cylinders.clone(),
+            base: tiny.clone(),
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "pine-texels-supersample",
+            scene: "pine",
+            knob: "supersample",
+            values: v(&["1", "2", "4"]),
+            reference: cylinders.clone(),
+            base: tiny.clone(),
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "pine-cylinders-supersample",
+            scene: "pine",
+            knob: "supersample",
+            values: v(&["1", "2", "4"]),
+            reference: cylinders.clone(),
+            base: vec![
+                ("width", "160"),
+                ("height", "120"),
+                ("conifer-mode", "cylinders"),
+            ],
+            paired: false,
+            roi: false,
+        },
+        Sweep {
+            id: "pine-gamma-matched",
+            scene: "pine",
+            knob: "gamma",
+            values: v(&["20", "40", "80", "160", "320"]),
+            reference: vec![("conifer-mode", "cylinders")],
+            base: vec![("width", "80"), ("height", "60"), ("supersample", "4")],
             paired: false,
             roi: false,
         },
@@ -216,6 +260,7 @@ pub struct Row {
     over: f64,
     shadow_diff: Option<f64>,
     reference_seconds: f64,
+    bias: f64,
 }
 
 fn settings_for(
@@ -284,6 +329,7 @@ fn tree_rect(s: &Settings) -> Result<[u32; 4], Usage> {
 }
 
 struct Errors {
+    bias: f64,
     rmse: f64,
     max_error: f64,
     over: f64,
@@ -296,12 +342,15 @@ fn errors(r: &Stage, c: &Stage, rect: Option<[u32; 4]>) -> Errors {
     let ch = r.data.channels() as usize;
     let [x0, y0, x1, y1] = rect.unwrap_or([0, 0, r.width, r.height]);
     let (mut sq, mut max, mut over, mut n) = (0.0f64, 0.0f64, 0usize, 0usize);
+    let mut signed = 0.0f64;
     for y in y0..y1 {
         for x in x0..x1 {
             let i = (y * r.width + x) as usize * ch;
             let mut worst = 0.0f64;
             for k in 0..ch {
-                let d = (rv[i + k] as f64 - cv[i + k] as f64).abs();
+                let diff = cv[i + k] as f64 - rv[i + k] as f64;
+                signed += diff;
+                let d = diff.abs();
                 sq += d * d;
                 worst = worst.max(d);
             }
@@ -311,6 +360,7 @@ fn errors(r: &Stage, c: &Stage, rect: Option<[u32; 4]>) -> Errors {
         }
     }
     Errors {
+        bias: signed / (n * ch).max(1) as f64,
         rmse: (sq / (n * ch).max(1) as f64).sqrt(),
         max_error: max,
         over: over as f64 / n.max(1) as f64,
@@ -402,15 +452,16 @@ pub fn run_sweep(
             over: e.over,
             shadow_diff,
             reference_seconds: ref_secs,
+            bias: e.bias,
         });
     }
     let mut csv = String::from(
-        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds\n",
+        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds,bias\n",
     );
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{:.6},{:.6e},{:.6e},{:.6},{},{:.6}",
+            "{},{:.6},{:.6e},{:.6e},{:.6},{},{:.6},{:.6e}",
             r.value,
             r.seconds,
             r.rmse,
@@ -418,7 +469,8 @@ pub fn run_sweep(
             r.over,
             r.shadow_diff
                 .map_or(String::from(""), |d| format!("{d:.6}")),
-            r.reference_seconds
+            r.reference_seconds,
+            r.bias
         );
     }
     let _ = writeln!(
@@ -509,8 +561,13 @@ pub fn index_html(done: &[(&Sweep, Vec<String>)]) -> String {
         let picks = [values.first(), values.get(values.len() / 2), values.last()];
         for v in picks.iter().flatten() {
             let _ = writeln!(s, "<figure style=\"display:inline-block\"><img src=\"{}/final-{v}.png\"><figcaption>{}={v}</figcaption></figure>", sw.id, sw.knob);
+            if sw.paired {
+                let _ = writeln!(s, "<figure style=\"display:inline-block\"><img src=\"{}/reference-{v}.png\"><figcaption>reference at {}={v}</figcaption></figure>", sw.id, sw.knob);
+            }
         }
-        let _ = writeln!(s, "<figure style=\"display:inline-block\"><img src=\"{}/reference.png\"><figcaption>reference</figcaption></figure>", sw.id);
+        if !sw.paired {
+            let _ = writeln!(s, "<figure style=\"display:inline-block\"><img src=\"{}/reference.png\"><figcaption>reference</figcaption></figure>", sw.id);
+        }
     }
     s.push_str("</body></html>\n");
     s
