@@ -4,7 +4,9 @@
 
 use crate::lighting::{gl_vertex_color, Light, Material, Terms};
 use crate::rng::Pcg32;
-use crate::section1::{c1_nearer_than_sz, c2_same_idcolor, c3_outside_sz, idcolor_from_index};
+use crate::section1::{
+    c1_nearer_than_sz, c2_same_idcolor, c3_empty_sz_texel, c3_outside_sz, idcolor_from_index,
+};
 use crate::section2::{
     e1_transparency, e2_kajiya_brightness, e3_diffuse, e4_specular, e5_brightness,
     e6_sample_radiance, e7_light_reaching, t1_tangent, TexelBox,
@@ -200,6 +202,21 @@ pub fn all() -> Vec<(String, String)> {
         ));
     }
     files.push(("c3.json", f));
+    let mut f = File {
+        item: "C3 (in depth, A3)",
+        function: "section1::c3_empty_sz_texel",
+        formula: "id2 == 0 (the SZ texel holds no polygon)",
+        tolerance: "{\"kind\": \"exact\"}",
+        cases: Vec::new(),
+    };
+    for id2 in [0u32, 1, 0xFF_FFFF] {
+        f.cases.push((
+            format!("id2 = {id2}"),
+            format!("\"id2\": {id2}"),
+            c3_empty_sz_texel(id2).to_string(),
+        ));
+    }
+    files.push(("c3-empty.json", f));
 
     // E1.
     let mut f = File {

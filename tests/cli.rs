@@ -257,7 +257,7 @@ fn tradeoff_writes_csv_plot_images_and_index() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds,bias"
+        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds,bias,region"
     );
     assert!(
         lines[1].starts_with("1,") && lines[2].starts_with("0.5,"),

@@ -214,7 +214,7 @@ pub fn sweeps() -> Vec<Sweep> {
             id: "far-tree-volumes",
             scene: "far-tree",
             knob: "distance",
-            values: v(&["75", "150", "300", "600"]),
+            values: v(&["80", "160", "320", "640"]),
             reference: far_truth.clone(),
             base: vec![("far-fraction", "1")],
             paired: true,
@@ -224,7 +224,7 @@ pub fn sweeps() -> Vec<Sweep> {
             id: "far-tree-polygons",
             scene: "far-tree",
             knob: "distance",
-            values: v(&["75", "150", "300", "600"]),
+            values: v(&["80", "160", "320", "640"]),
             reference: far_truth.clone(),
             base: vec![("far-fraction", FAR_NEVER)],
             paired: true,
@@ -261,6 +261,7 @@ pub struct Row {
     shadow_diff: Option<f64>,
     reference_seconds: f64,
     bias: f64,
+    region: Option<[u32; 4]>,
 }
 
 fn settings_for(
@@ -453,15 +454,16 @@ pub fn run_sweep(
             shadow_diff,
             reference_seconds: ref_secs,
             bias: e.bias,
+            region: rect,
         });
     }
     let mut csv = String::from(
-        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds,bias\n",
+        "value,seconds,rmse,max_error,fraction_over_1_255,shadow_class_differs,reference_seconds,bias,region\n",
     );
     for r in &rows {
         let _ = writeln!(
             csv,
-            "{},{:.6},{:.6e},{:.6e},{:.6},{},{:.6},{:.6e}",
+            "{},{:.6},{:.6e},{:.6e},{:.6},{},{:.6},{:.6e},{}",
             r.value,
             r.seconds,
             r.rmse,
@@ -470,7 +472,10 @@ pub fn run_sweep(
             r.shadow_diff
                 .map_or(String::from(""), |d| format!("{d:.6}")),
             r.reference_seconds,
-            r.bias
+            r.bias,
+            r.region.map_or(String::new(), |[x0, y0, x1, y1]| format!(
+                "{x0} {y0} {x1} {y1}"
+            ))
         );
     }
     let _ = writeln!(
