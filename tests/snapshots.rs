@@ -1,7 +1,9 @@
-//! Snapshots of every §1 stage of `broadleaf`, `poplars-sunset` and
-//! `willow-sunshine` at 160×120 (SZ-buffer 512²): a text summary (size,
-//! per-channel min/max/mean, digest) and the PNG view, stored in the
-//! top-level `snapshots/` folder. A changed snapshot is a decision: review
+//! Snapshots of every stage of every technique (§1 `broadleaf`,
+//! `poplars-sunset`, `willow-sunshine`; §2 `pine`, `needle-bundle` and its
+//! cylinder ground truth; §3 `forest`, `overlap`; the landscape; `far-tree`
+//! both ways; a supersampled render): a text summary (size, per-channel
+//! min/max/mean, digest) and the PNG view, stored in the top-level
+//! `snapshots/` folder. A changed snapshot is a decision: review
 //! the image, then say why in the commit message.
 
 use std::fmt::Write as _;
@@ -49,6 +51,14 @@ fn png(st: &Stage) -> Vec<u8> {
 /// Render `name` at `w × h` (plus `extra` settings) by its technique and
 /// snapshot every stage: a text summary and the PNG view.
 fn snapshot(name: &str, w: &str, h: &str, extra: &[(&str, &str)]) {
+    snapshot_as(name, name, w, h, extra)
+}
+
+/// [`snapshot`] under the snapshot names `label-<stage>`, through the
+/// command line's path: `supersample` renders the samples and box-filters
+/// `final` (`final-samples` is kept), `conifer-mode=cylinders` has its own
+/// stages.
+fn snapshot_as(label: &str, name: &str, w: &str, h: &str, extra: &[(&str, &str)]) {
     use sylva::scenes::Technique;
     let mut s = scenes::default_settings(name).unwrap();
     s.apply("width", w).unwrap();
@@ -56,35 +66,55 @@ fn snapshot(name: &str, w: &str, h: &str, extra: &[(&str, &str)]) {
     for (k, v) in extra {
         s.apply(k, v).unwrap();
     }
+    let sampled = s.sampled().unwrap();
     let (stages, expected): (Vec<Stage>, &[&str]) = match scenes::technique(name).unwrap() {
         Technique::Polygons => (
-            render_section1(&scenes::build(name, &s).unwrap(), &s, &mut |_| {}).unwrap(),
+            render_section1(
+                &scenes::build(name, &sampled).unwrap(),
+                &sampled,
+                &mut |_| {},
+            )
+            .unwrap(),
             &SECTION1_STAGES,
         ),
         Technique::Texels => (
             sylva::stages::render_section2(
-                &scenes::build_texels(name, &s).unwrap(),
-                &s,
+                &scenes::build_texels(name, &sampled).unwrap(),
+                &sampled,
                 &mut |_| {},
             )
             .unwrap(),
-            &sylva::stages::SECTION2_STAGES,
+            if s.cylinders {
+                &sylva::stages::CYLINDER_STAGES
+            } else {
+                &sylva::stages::SECTION2_STAGES
+            },
         ),
         Technique::Volumes => (
             sylva::stages::render_section3(
-                &scenes::build_volumes(name, &s).unwrap(),
-                &s,
+                &scenes::build_volumes(name, &sampled).unwrap(),
+                &sampled,
                 &mut |_| {},
             )
             .unwrap(),
             &sylva::stages::SECTION3_STAGES,
         ),
         Technique::Landscape => (
-            sylva::stages::render_landscape(&scenes::landscape(&s).unwrap(), &s, &mut |_| {})
-                .unwrap(),
+            sylva::stages::render_landscape(
+                &scenes::build_landscape(name, &sampled).unwrap(),
+                &sampled,
+                &mut |_| {},
+            )
+            .unwrap(),
             &sylva::stages::LANDSCAPE_STAGES,
         ),
     };
+    let stages =
+        sylva::stages::resolve_supersample(stages, s.supersample, s.width, s.height).unwrap();
+    let mut expected: Vec<&str> = expected.to_vec();
+    if s.supersample > 1 {
+        expected.insert(expected.len() - 1, "final-samples");
+    }
     assert_eq!(
         stages.iter().map(|st| st.name).collect::<Vec<_>>(),
         expected
@@ -95,8 +125,8 @@ fn snapshot(name: &str, w: &str, h: &str, extra: &[(&str, &str)]) {
     settings.set_omit_expression(true);
     settings.bind(|| {
         for st in &stages {
-            insta::assert_snapshot!(format!("{name}-{}", st.name), summary(st));
-            insta::assert_binary_snapshot!(&format!("{name}-{}-view.png", st.name), png(st));
+            insta::assert_snapshot!(format!("{label}-{}", st.name), summary(st));
+            insta::assert_binary_snapshot!(&format!("{label}-{}-view.png", st.name), png(st));
         }
     });
 }
@@ -141,4 +171,48 @@ fn overlap_every_stage() {
 #[test]
 fn landscape_every_stage() {
     snapshot("landscape", "128", "96", &[]);
+}
+
+/// The §2 ground truth: the bundle's needles as cylinders.
+#[test]
+fn needle_bundle_cylinders_every_stage() {
+    snapshot_as(
+        "needle-bundle-cylinders",
+        "needle-bundle",
+        "80",
+        "60",
+        &[("conifer-mode", "cylinders")],
+    );
+}
+
+/// The §3 ground truth scene at 60 m: near (polygons) by default, and the
+/// same tree forced far (its volume).
+#[test]
+fn far_tree_every_stage() {
+    snapshot_as(
+        "far-tree-polygons",
+        "far-tree",
+        "80",
+        "60",
+        &[("distance", "60")],
+    );
+    snapshot_as(
+        "far-tree-volume",
+        "far-tree",
+        "80",
+        "60",
+        &[("distance", "60"), ("far-fraction", "1")],
+    );
+}
+
+/// Supersampling: 2 × 2 samples, the sampled stages and the filtered final.
+#[test]
+fn broadleaf_supersampled_every_stage() {
+    snapshot_as(
+        "broadleaf-supersample-2",
+        "broadleaf",
+        "80",
+        "60",
+        &[("sz-size", "512"), ("supersample", "2")],
+    );
 }
