@@ -56,6 +56,15 @@ impl Aabb {
         Aabb::of(&t.v.map(|v| mesh.positions[v as usize]))
     }
 
+    /// The boxes of every triangle of `mesh`, in index order (a BSP's first
+    /// primitives).
+    pub fn of_triangles(mesh: &crate::scene::Mesh) -> Vec<Aabb> {
+        mesh.triangles
+            .iter()
+            .map(|t| Aabb::of_triangle(mesh, t))
+            .collect()
+    }
+
     /// The union of two boxes.
     pub fn union(self, o: Aabb) -> Aabb {
         Aabb {
@@ -217,6 +226,35 @@ impl Bsp {
     /// Number of nodes (for the manifest and tests).
     pub fn node_count(&self) -> usize {
         self.nodes.len()
+    }
+
+    /// The nearest hit along the ray `o + t·d`, `t ∈ [0, ∞)`: `hit(p)` tests
+    /// primitive `p` and gives `(t, u, v)`; the result is `(t, p, u, v)` with
+    /// the smallest `t`, ties to the smaller `p`. Leaves come front to back,
+    /// so the walk ends at the first leaf whose exit is at or past the best
+    /// hit (a primitive in a later leaf cannot be nearer).
+    pub fn nearest(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        hit: &mut impl FnMut(usize) -> Option<(f32, f32, f32)>,
+    ) -> Option<(f32, usize, f32, f32)> {
+        let mut best: Option<(f32, usize, f32, f32)> = None;
+        self.traverse(o, d, 0.0, f32::INFINITY, &mut |prims, _, t1| {
+            for &p in prims {
+                let p = p as usize;
+                if let Some((t, u, v)) = hit(p) {
+                    if best.is_none_or(|(bt, bi, _, _)| t < bt || (t == bt && p < bi)) {
+                        best = Some((t, p, u, v));
+                    }
+                }
+            }
+            match best {
+                Some((bt, _, _, _)) if bt <= t1 => Visit::Stop,
+                _ => Visit::Continue,
+            }
+        });
+        best
     }
 
     /// Visit, front to back, every leaf the segment `o + t·d`, `t ∈ [tmin, tmax]`,

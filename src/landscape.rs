@@ -174,18 +174,13 @@ pub fn render(
     };
     vol.fill_light(&|p| sz_lit(p) * media(p, None));
     let n_cells = l.volumes.cells.len() as u32;
-    let f = (cam.target - cam.eye).normalize();
-    let s = f.cross(cam.up).normalize();
-    let u = s.cross(f);
-    let half_w = half_h * width as f32 / height as f32;
+    let rays = crate::scene::EyeRays::new(cam, width, height);
     let mut out = Vec::with_capacity((width * height) as usize);
     let mut samples: Vec<Sample> = Vec::new();
     for row in 0..height {
         for col in 0..width {
             let i = (row * width + col) as usize;
-            let x = ((col as f32 + 0.5) / width as f32) * 2.0 - 1.0;
-            let y = 1.0 - ((row as f32 + 0.5) / height as f32) * 2.0;
-            let d = (f + s * (x * half_w) + u * (y * half_h)).normalize();
+            let d = rays.dir(col, row);
             let id = section1::id_at(&sc.ids, i);
             let (t_layer, layer, layer_class) = if id == 0 {
                 (f32::INFINITY, l.polygons.sky, class::SKY)

@@ -46,6 +46,22 @@ pub struct Light {
     pub to_light: Vec3,
 }
 
+impl Light {
+    /// The sun's diffuse intensity `d_cl` as RGB (I0 of §2, the sun of §3).
+    pub fn sun_rgb(&self) -> Vec3 {
+        Vec3::new(self.diffuse.x, self.diffuse.y, self.diffuse.z)
+    }
+
+    /// The ambient light `a_cs + a_cl` as RGB (Ia of §2 and §3).
+    pub fn ambient_rgb(&self) -> Vec3 {
+        Vec3::new(
+            self.scene_ambient.x + self.ambient.x,
+            self.scene_ambient.y + self.ambient.y,
+            self.scene_ambient.z + self.ambient.z,
+        )
+    }
+}
+
 /// Which terms of the lighting equation a pass keeps (paper S3 vs S4, A5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Terms {

@@ -20,13 +20,12 @@
 
 use crate::bsp::{Aabb, Bsp, Visit};
 use crate::error::Error;
-use crate::lighting::GlLighting;
 use crate::math;
 use crate::scene::Camera;
-use crate::section2::{e3_diffuse, e4_specular, ray_triangle, TexelScene, RAY_T_MIN};
+use crate::section2::{e3_diffuse, e4_specular, lit_polygon, ray_triangle, TexelScene, RAY_T_MIN};
 use alloc::string::String;
 use alloc::vec::Vec;
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 
 /// Capsules per needle: enough to follow the trilinear box (its edges bend
 /// by at most a few per cent of the box over a needle's length).
@@ -184,38 +183,20 @@ struct World<'a> {
 
 impl World<'_> {
     /// Nearest hit `(t, primitive, u, v)`: triangles first in the index
-    /// space, then capsules; ties by index.
-    fn nearest(&self, o: Vec3, d: Vec3) -> Option<(f32, usize, f32, f32)> {
+    /// space, then capsules (skipped without `needles`); ties by index.
+    fn nearest(&self, o: Vec3, d: Vec3, needles: bool) -> Option<(f32, usize, f32, f32)> {
         let m = &self.scene.polygons.mesh;
-        let mut best: Option<(f32, usize, f32, f32)> = None;
-        self.bsp
-            .traverse(o, d, 0.0, f32::INFINITY, &mut |prims, _, t1| {
-                for &p in prims {
-                    let p = p as usize;
-                    let hit = if p < self.n_tris {
-                        let t = &m.triangles[p];
-                        let pos = |k: usize| m.positions[t.v[k] as usize];
-                        ray_triangle(o, d, pos(0), pos(1), pos(2))
-                    } else {
-                        ray_capsule(o, d, &self.caps[p - self.n_tris]).map(|t| (t, 0.0, 0.0))
-                    };
-                    if let Some((t, u, v)) = hit {
-                        let better = match best {
-                            None => true,
-                            Some((bt, bi, _, _)) => t < bt || (t == bt && p < bi),
-                        };
-                        if better {
-                            best = Some((t, p, u, v));
-                        }
-                    }
-                }
-                // Leaves come front to back: a hit inside this leaf ends the walk.
-                match best {
-                    Some((bt, _, _, _)) if bt <= t1 => Visit::Stop,
-                    _ => Visit::Continue,
-                }
-            });
-        best
+        self.bsp.nearest(o, d, &mut |p| {
+            if p < self.n_tris {
+                let t = &m.triangles[p];
+                let pos = |k: usize| m.positions[t.v[k] as usize];
+                ray_triangle(o, d, pos(0), pos(1), pos(2))
+            } else if needles {
+                ray_capsule(o, d, &self.caps[p - self.n_tris]).map(|t| (t, 0.0, 0.0))
+            } else {
+                None
+            }
+        })
     }
 
     /// Does anything but needle `skip` block the sun from `p`?
@@ -256,11 +237,7 @@ pub fn render(scene: &TexelScene, width: u32, height: u32) -> Result<Vec<NeedleP
     }
     let caps = capsules(scene)?;
     let m = &scene.polygons.mesh;
-    let mut boxes: Vec<Aabb> = m
-        .triangles
-        .iter()
-        .map(|t| Aabb::of_triangle(m, t))
-        .collect();
+    let mut boxes: Vec<Aabb> = Aabb::of_triangles(m);
     boxes.extend(caps.iter().map(|c| {
         let r = Vec3::splat(c.r);
         Aabb {
@@ -276,52 +253,30 @@ pub fn render(scene: &TexelScene, width: u32, height: u32) -> Result<Vec<NeedleP
     };
     let light = &scene.polygons.light;
     let l = light.to_light;
-    let i0 = Vec3::new(light.diffuse.x, light.diffuse.y, light.diffuse.z);
-    let ia = Vec3::new(
-        light.scene_ambient.x + light.ambient.x,
-        light.scene_ambient.y + light.ambient.y,
-        light.scene_ambient.z + light.ambient.z,
-    );
+    let i0 = light.sun_rgb();
+    let ia = light.ambient_rgb();
     let cam: &Camera = &scene.polygons.camera;
     let eye_z = cam.eye_z();
-    let f = (cam.target - cam.eye).normalize();
-    let s = f.cross(cam.up).normalize();
-    let u = s.cross(f);
-    let half_h = math::tan(math::radians(cam.fovy_deg) * 0.5);
-    let half_w = half_h * width as f32 / height as f32;
+    let rays = crate::scene::EyeRays::new(cam, width, height);
     let lit_polygon = |o: Vec3, d: Vec3, hit: Option<(f32, usize, f32, f32)>| -> Vec3 {
         match hit {
             None => scene.polygons.sky,
             Some((th, ti, bu, bv)) => {
-                let tri = m.triangles[ti];
-                let w0 = 1.0 - bu - bv;
-                let n = (m.normals[tri.v[0] as usize] * w0
-                    + m.normals[tri.v[1] as usize] * bu
-                    + m.normals[tri.v[2] as usize] * bv)
-                    .normalize_or_zero();
-                let n = if n.dot(d) > 0.0 { -n } else { n };
-                let uv = m.uvs[tri.v[0] as usize] * w0
-                    + m.uvs[tri.v[1] as usize] * bu
-                    + m.uvs[tri.v[2] as usize] * bv;
-                let surf = &scene.polygons.surfaces[tri.surface as usize];
-                let p = o + d * th;
-                let frac = if world.blocked(p, None) { 0.0 } else { 1.0 };
-                let c = GlLighting::new(eye_z, light).color_lit(n, &surf.material, frac);
-                let tex = surf
-                    .texture
-                    .map_or(Vec4::ONE, |t| scene.polygons.textures[t].sample(uv.x, uv.y));
-                Vec3::new(c.x * tex.x, c.y * tex.y, c.z * tex.z)
+                let frac = if world.blocked(o + d * th, None) {
+                    0.0
+                } else {
+                    1.0
+                };
+                lit_polygon(&scene.polygons, eye_z, d, (ti, bu, bv), frac)
             }
         }
     };
     let mut out = Vec::with_capacity((width * height) as usize);
     for row in 0..height {
         for col in 0..width {
-            let x = ((col as f32 + 0.5) / width as f32) * 2.0 - 1.0;
-            let y = 1.0 - ((row as f32 + 0.5) / height as f32) * 2.0;
-            let d = (f + s * (x * half_w) + u * (y * half_h)).normalize();
+            let d = rays.dir(col, row);
             let o = cam.eye;
-            let hit = world.nearest(o, d);
+            let hit = world.nearest(o, d, true);
             let mut px = NeedlePixel::default();
             match hit {
                 Some((t, p, _, _)) if p >= world.n_tris => {
@@ -339,7 +294,7 @@ pub fn render(scene: &TexelScene, width: u32, height: u32) -> Result<Vec<NeedleP
                     px.specular = i0 * (frac * e4_specular(c.ks, tan, l, d, c.shininess));
                     px.ambient = ia * c.color * c.kd;
                     // The polygon behind the needle, for the `polygons` stage.
-                    let behind = world_polygon(&world, o, d);
+                    let behind = world.nearest(o, d, false);
                     px.polygon = lit_polygon(o, d, behind);
                     px.color = px.diffuse + px.specular + px.ambient;
                 }
@@ -352,35 +307,4 @@ pub fn render(scene: &TexelScene, width: u32, height: u32) -> Result<Vec<NeedleP
         }
     }
     Ok(out)
-}
-
-/// The nearest triangle along a ray, ignoring needles.
-fn world_polygon(w: &World, o: Vec3, d: Vec3) -> Option<(f32, usize, f32, f32)> {
-    let m = &w.scene.polygons.mesh;
-    let mut best: Option<(f32, usize, f32, f32)> = None;
-    w.bsp
-        .traverse(o, d, 0.0, f32::INFINITY, &mut |prims, _, t1| {
-            for &p in prims {
-                let p = p as usize;
-                if p >= w.n_tris {
-                    continue;
-                }
-                let t = &m.triangles[p];
-                let pos = |k: usize| m.positions[t.v[k] as usize];
-                if let Some((th, u, v)) = ray_triangle(o, d, pos(0), pos(1), pos(2)) {
-                    let better = match best {
-                        None => true,
-                        Some((bt, bi, _, _)) => th < bt || (th == bt && p < bi),
-                    };
-                    if better {
-                        best = Some((th, p, u, v));
-                    }
-                }
-            }
-            match best {
-                Some((bt, _, _, _)) if bt <= t1 => Visit::Stop,
-                _ => Visit::Continue,
-            }
-        });
-    best
 }

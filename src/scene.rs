@@ -46,6 +46,22 @@ impl Mesh {
         (self.positions.len() - 1) as u32
     }
 
+    /// The interpolated normal (normalised, or zero) and texture coordinates
+    /// of triangle `ti` at barycentrics `(u, v)` (weights `1 − u − v`, `u`, `v`
+    /// of its three vertices).
+    pub fn surface_at(&self, ti: usize, u: f32, v: f32) -> (Vec3, Vec2) {
+        let tri = self.triangles[ti];
+        let w0 = 1.0 - u - v;
+        let n = (self.normals[tri.v[0] as usize] * w0
+            + self.normals[tri.v[1] as usize] * u
+            + self.normals[tri.v[2] as usize] * v)
+            .normalize_or_zero();
+        let uv = self.uvs[tri.v[0] as usize] * w0
+            + self.uvs[tri.v[1] as usize] * u
+            + self.uvs[tri.v[2] as usize] * v;
+        (n, uv)
+    }
+
     /// Append a triangle.
     pub fn triangle(&mut self, a: u32, b: u32, c: u32, surface: u16) {
         self.triangles.push(Triangle {
@@ -111,6 +127,47 @@ pub struct Camera {
     pub near: f32,
     /// Far plane distance, > near.
     pub far: f32,
+}
+
+/// The eye rays of the ray-traced techniques (§2, §3, the landscape, the §2
+/// ground truth): one through each pixel centre, row 0 at the top, the same
+/// directions the perspective of [`Camera::clip_from_world`] projects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EyeRays {
+    f: Vec3,
+    s: Vec3,
+    u: Vec3,
+    /// `tan(fovy / 2)`: half the image height at unit distance.
+    pub half_h: f32,
+    half_w: f32,
+    width: u32,
+    height: u32,
+}
+
+impl EyeRays {
+    /// The rays of `camera` for a `width × height` image.
+    pub fn new(camera: &Camera, width: u32, height: u32) -> EyeRays {
+        let f = (camera.target - camera.eye).normalize();
+        let s = f.cross(camera.up).normalize();
+        let u = s.cross(f);
+        let half_h = math::tan(math::radians(camera.fovy_deg) * 0.5);
+        EyeRays {
+            f,
+            s,
+            u,
+            half_h,
+            half_w: half_h * width as f32 / height as f32,
+            width,
+            height,
+        }
+    }
+
+    /// The unit direction through the centre of pixel `(col, row)`.
+    pub fn dir(&self, col: u32, row: u32) -> Vec3 {
+        let x = ((col as f32 + 0.5) / self.width as f32) * 2.0 - 1.0;
+        let y = 1.0 - ((row as f32 + 0.5) / self.height as f32) * 2.0;
+        (self.f + self.s * (x * self.half_w) + self.u * (y * self.half_h)).normalize()
+    }
 }
 
 impl Camera {

@@ -959,7 +959,7 @@ pub fn far_tree_setup(s: &Settings) -> Result<(weber_penn::Tree, Vec3, Vec3, Cam
 /// a tiny `far-fraction` the polygons, so the same tree can be drawn both
 /// ways at any distance (`spec/tradeoffs.md`).
 pub fn far_tree(s: &Settings) -> Result<crate::landscape::Landscape, Error> {
-    use crate::landscape::{class, classify, screen_fraction, Landscape};
+    use crate::landscape::{class, classify, screen_fraction};
     check_tree_budget("quaking-aspen", 1, s)?;
     let (tree, lo, hi, camera) = far_tree_setup(s)?;
     let aspect = s.width as f32 / s.height as f32;
@@ -1004,34 +1004,40 @@ pub fn far_tree(s: &Settings) -> Result<crate::landscape::Landscape, Error> {
     let light = daylight(s);
     let sky = Vec3::new(0.62, 0.75, 0.9);
     let polygons = b.finish("far-tree", camera, light, sky);
-    let empty = |name: &str| Scene {
+    // The SZ-buffer covers the tree and its shadow on the ground.
+    let reach = Vec3::new(hi.y, 0.0, hi.y);
+    Ok(crate::landscape::Landscape {
+        texels: media_scene(&polygons, "far-tree-texels", |p| TexelScene {
+            polygons: p,
+            grids: Vec::new(),
+            boxes: Vec::new(),
+            needles: Vec::new(),
+        }),
+        grass_first_box: 0,
+        volumes: media_scene(&polygons, "far-tree-volumes", |p| VolumeScene {
+            polygons: p,
+            volumes,
+            cells,
+        }),
+        polygons,
+        sz_bounds: (lo - reach - Vec3::Y, hi + reach),
+        triangle_classes,
+    })
+}
+
+/// A landscape's §2 or §3 part: `make` given a scene named `name` with the
+/// polygons' camera, light and sky and no polygons of its own (the §1 layer
+/// draws them all).
+fn media_scene<T>(polygons: &Scene, name: &str, make: impl FnOnce(Scene) -> T) -> T {
+    make(Scene {
         name: name.to_string(),
         mesh: Mesh::default(),
         surfaces: Vec::new(),
         textures: Vec::new(),
-        camera,
-        light,
-        sky,
+        camera: polygons.camera,
+        light: polygons.light,
+        sky: polygons.sky,
         trees: Vec::new(),
-    };
-    // The SZ-buffer covers the tree and its shadow on the ground.
-    let reach = Vec3::new(hi.y, 0.0, hi.y);
-    Ok(Landscape {
-        polygons,
-        texels: TexelScene {
-            polygons: empty("far-tree-texels"),
-            grids: Vec::new(),
-            boxes: Vec::new(),
-            needles: Vec::new(),
-        },
-        grass_first_box: 0,
-        volumes: VolumeScene {
-            polygons: empty("far-tree-volumes"),
-            volumes,
-            cells,
-        },
-        sz_bounds: (lo - reach - Vec3::Y, hi + reach),
-        triangle_classes,
     })
 }
 
@@ -1203,30 +1209,20 @@ pub fn landscape_subset(
     let light = daylight(s);
     let sky = Vec3::new(0.62, 0.75, 0.9);
     let polygons = b.finish("landscape", camera, light, sky);
-    let empty = |name: &str| Scene {
-        name: name.to_string(),
-        mesh: Mesh::default(),
-        surfaces: Vec::new(),
-        textures: Vec::new(),
-        camera,
-        light,
-        sky,
-        trees: Vec::new(),
-    };
     Ok(Landscape {
-        polygons,
-        texels: TexelScene {
-            polygons: empty("landscape-texels"),
+        texels: media_scene(&polygons, "landscape-texels", |p| TexelScene {
+            polygons: p,
             grids: texel_grids,
             boxes,
             needles,
-        },
+        }),
         grass_first_box,
-        volumes: VolumeScene {
-            polygons: empty("landscape-volumes"),
+        volumes: media_scene(&polygons, "landscape-volumes", |p| VolumeScene {
+            polygons: p,
             volumes,
             cells,
-        },
+        }),
+        polygons,
         sz_bounds: (Vec3::new(-45.0, -1.0, -60.0), Vec3::new(45.0, 30.0, 45.0)),
         triangle_classes,
     })

@@ -701,11 +701,7 @@ pub fn shadow_mask_with(scene: &Scene, sc: &ScBuffer, sz: &SzBuffer, mode: Shado
         }
         ShadowMode::Exact => {
             let m = &scene.mesh;
-            let boxes: Vec<crate::bsp::Aabb> = m
-                .triangles
-                .iter()
-                .map(|t| crate::bsp::Aabb::of_triangle(m, t))
-                .collect();
+            let boxes: Vec<crate::bsp::Aabb> = crate::bsp::Aabb::of_triangles(m);
             let bsp = crate::bsp::Bsp::build(&boxes);
             let l = scene.light.to_light;
             (0..sc.position.len())

@@ -475,11 +475,7 @@ pub fn ray_triangle(o: Vec3, d: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Option<(f32,
 impl Accel {
     fn new(scene: &TexelScene, bsp: bool) -> Accel {
         let m = &scene.polygons.mesh;
-        let mut boxes: Vec<Aabb> = m
-            .triangles
-            .iter()
-            .map(|t| Aabb::of_triangle(m, t))
-            .collect();
+        let mut boxes: Vec<Aabb> = Aabb::of_triangles(m);
         boxes.extend(scene.boxes.iter().map(|b| b.aabb()));
         let box_edge = scene
             .boxes
@@ -679,12 +675,8 @@ impl Ctx<'_> {
     ) {
         let scene = self.scene;
         let l = &scene.polygons.light;
-        let i0 = Vec3::new(l.diffuse.x, l.diffuse.y, l.diffuse.z);
-        let ia = Vec3::new(
-            l.scene_ambient.x + l.ambient.x,
-            l.scene_ambient.y + l.ambient.y,
-            l.scene_ambient.z + l.ambient.z,
-        );
+        let i0 = l.sun_rgb();
+        let ia = l.ambient_rgb();
         for (b, t0, t1) in self.boxes_on(o, d, tmax) {
             let ds = self.ms.step * self.accel.box_edge[b];
             let grid = &scene.grids[scene.boxes[b].grid];
@@ -745,12 +737,8 @@ impl PixelResult {
 fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
     let scene = ctx.scene;
     let light: &Light = &scene.polygons.light;
-    let i0 = Vec3::new(light.diffuse.x, light.diffuse.y, light.diffuse.z);
-    let ia = Vec3::new(
-        light.scene_ambient.x + light.ambient.x,
-        light.scene_ambient.y + light.ambient.y,
-        light.scene_ambient.z + light.ambient.z,
-    );
+    let i0 = light.sun_rgb();
+    let ia = light.ambient_rgb();
     let hit = ctx.nearest_triangle(o, d);
     let t_hit = hit.map_or(f32::INFINITY, |h| h.0);
     // Gather every texel sample in front of the polygon: (t, box, sample index).
@@ -804,26 +792,8 @@ fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
     let polygon = match hit {
         None => scene.polygons.sky,
         Some((th, ti, u, v)) => {
-            let m = &scene.polygons.mesh;
-            let tri = m.triangles[ti];
-            let w0 = 1.0 - u - v;
-            let n = (m.normals[tri.v[0] as usize] * w0
-                + m.normals[tri.v[1] as usize] * u
-                + m.normals[tri.v[2] as usize] * v)
-                .normalize_or_zero();
-            // Two-sided: the side facing the eye.
-            let n = if n.dot(d) > 0.0 { -n } else { n };
-            let uv = m.uvs[tri.v[0] as usize] * w0
-                + m.uvs[tri.v[1] as usize] * u
-                + m.uvs[tri.v[2] as usize] * v;
-            let surf = &scene.polygons.surfaces[tri.surface as usize];
-            let p = o + d * th;
-            let frac = ctx.light_fraction(p, None);
-            let c = GlLighting::new(eye_z, light).color_lit(n, &surf.material, frac);
-            let tex = surf
-                .texture
-                .map_or(Vec4::ONE, |t| scene.polygons.textures[t].sample(uv.x, uv.y));
-            Vec3::new(c.x * tex.x, c.y * tex.y, c.z * tex.z)
+            let frac = ctx.light_fraction(o + d * th, None);
+            lit_polygon(&scene.polygons, eye_z, d, (ti, u, v), frac)
         }
     };
     PixelResult {
@@ -831,6 +801,28 @@ fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
         transparency: math::exp(-tau),
         polygon,
     }
+}
+
+/// The colour of triangle `ti` at barycentrics `(u, v)` seen along `d`, by
+/// GL 1.1 lighting (two-sided: the normal facing the eye) with the sun's
+/// fraction `frac`, modulated by its texture.
+pub(crate) fn lit_polygon(
+    scene: &Scene,
+    eye_z: Vec3,
+    d: Vec3,
+    (ti, u, v): (usize, f32, f32),
+    frac: f32,
+) -> Vec3 {
+    let (n, uv) = scene.mesh.surface_at(ti, u, v);
+    // Two-sided: the side facing the eye.
+    let n = if n.dot(d) > 0.0 { -n } else { n };
+    let tri = scene.mesh.triangles[ti];
+    let surf = &scene.surfaces[tri.surface as usize];
+    let c = GlLighting::new(eye_z, &scene.light).color_lit(n, &surf.material, frac);
+    let tex = surf
+        .texture
+        .map_or(Vec4::ONE, |t| scene.textures[t].sample(uv.x, uv.y));
+    Vec3::new(c.x * tex.x, c.y * tex.y, c.z * tex.z)
 }
 
 /// Render every pixel of a §2 scene; `progress(row)` after each row.
@@ -864,18 +856,12 @@ pub fn render(
     };
     let cam: &Camera = &scene.polygons.camera;
     let eye_z = cam.eye_z();
-    let f = (cam.target - cam.eye).normalize();
-    let s = f.cross(cam.up).normalize();
-    let u = s.cross(f);
-    let half_h = math::tan(math::radians(cam.fovy_deg) * 0.5);
-    let half_w = half_h * width as f32 / height as f32;
+    let rays = crate::scene::EyeRays::new(cam, width, height);
     let mut out = Vec::with_capacity((width * height) as usize);
     for row in 0..height {
         for col in 0..width {
             // Pixel centre, row 0 at the top (as every stored image).
-            let x = ((col as f32 + 0.5) / width as f32) * 2.0 - 1.0;
-            let y = 1.0 - ((row as f32 + 0.5) / height as f32) * 2.0;
-            let d = (f + s * (x * half_w) + u * (y * half_h)).normalize();
+            let d = rays.dir(col, row);
             out.push(trace(&ctx, cam.eye, d, eye_z));
         }
         progress(row);

@@ -392,11 +392,7 @@ impl<'a> Ctx<'a> {
     /// A context without its light cache (fill it with [`Ctx::fill_light`]).
     pub(crate) fn new(scene: &'a VolumeScene, vs: VolumeSettings, pixel_angle: f32) -> Ctx<'a> {
         let m = &scene.polygons.mesh;
-        let mut boxes: Vec<Aabb> = m
-            .triangles
-            .iter()
-            .map(|t| Aabb::of_triangle(m, t))
-            .collect();
+        let mut boxes: Vec<Aabb> = Aabb::of_triangles(m);
         boxes.extend(scene.cells.iter().map(|c| c.aabb()));
         Ctx {
             scene,
@@ -447,26 +443,12 @@ impl<'a> Ctx<'a> {
     /// Terrain hit nearest along a ray: `(t, triangle)`, smallest `(t, index)`.
     fn terrain_hit(&self, o: Vec3, d: Vec3) -> Option<(f32, usize, f32, f32)> {
         let m = &self.scene.polygons.mesh;
-        let mut best: Option<(f32, usize, f32, f32)> = None;
-        self.bsp
-            .traverse(o, d, 0.0, f32::INFINITY, &mut |prims, _, _| {
-                for &p in prims {
-                    let p = p as usize;
-                    if p < self.n_tris {
-                        let t = &m.triangles[p];
-                        let pos = |k: usize| m.positions[t.v[k] as usize];
-                        if let Some((th, u, v)) =
-                            crate::section2::ray_triangle(o, d, pos(0), pos(1), pos(2))
-                        {
-                            if best.is_none_or(|(bt, bi, _, _)| th < bt || (th == bt && p < bi)) {
-                                best = Some((th, p, u, v));
-                            }
-                        }
-                    }
-                }
-                Visit::Continue
-            });
-        best
+        self.bsp.nearest(o, d, &mut |p| {
+            (p < self.n_tris).then_some(())?;
+            let t = &m.triangles[p];
+            let pos = |k: usize| m.positions[t.v[k] as usize];
+            crate::section2::ray_triangle(o, d, pos(0), pos(1), pos(2))
+        })
     }
 
     fn cells_on(&self, o: Vec3, d: Vec3, tmax: f32) -> Vec<(usize, f32, f32)> {
@@ -569,12 +551,8 @@ pub struct VolumePixel {
 /// Gather the V1 samples of an eye ray (unsorted, in box order).
 pub(crate) fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sample>) -> u32 {
     let light = &ctx.scene.polygons.light;
-    let sun = Vec3::new(light.diffuse.x, light.diffuse.y, light.diffuse.z);
-    let amb = Vec3::new(
-        light.scene_ambient.x + light.ambient.x,
-        light.scene_ambient.y + light.ambient.y,
-        light.scene_ambient.z + light.ambient.z,
-    );
+    let sun = light.sun_rgb();
+    let amb = light.ambient_rgb();
     let cells = ctx.cells_on(o, d, tmax);
     for &(c, t0, t1) in &cells {
         let cell = &ctx.scene.cells[c];
@@ -666,37 +644,21 @@ pub fn render_with(
     // The light cache: transmittance toward the sun at g³ points of every box.
     let probe = Ctx::new(scene, vs, 0.0);
     ctx.fill_light(&|p| probe.sun_transmittance(p, LIGHT_LEVEL));
-    let f = (cam.target - cam.eye).normalize();
-    let s = f.cross(cam.up).normalize();
-    let u = s.cross(f);
-    let half_w = half_h * width as f32 / height as f32;
+    let rays = crate::scene::EyeRays::new(cam, width, height);
     let light_c = &scene.polygons.light;
-    let sun = Vec3::new(light_c.diffuse.x, light_c.diffuse.y, light_c.diffuse.z);
-    let amb = Vec3::new(
-        light_c.scene_ambient.x + light_c.ambient.x,
-        light_c.scene_ambient.y + light_c.ambient.y,
-        light_c.scene_ambient.z + light_c.ambient.z,
-    );
+    let sun = light_c.sun_rgb();
+    let amb = light_c.ambient_rgb();
     let mut out = Vec::with_capacity((width * height) as usize);
     let mut samples: Vec<Sample> = Vec::new();
     for row in 0..height {
         for col in 0..width {
-            let x = ((col as f32 + 0.5) / width as f32) * 2.0 - 1.0;
-            let y = 1.0 - ((row as f32 + 0.5) / height as f32) * 2.0;
-            let d = (f + s * (x * half_w) + u * (y * half_h)).normalize();
+            let d = rays.dir(col, row);
             let hit = ctx.terrain_hit(cam.eye, d);
             let (t_hit, terrain) = match hit {
                 None => (f32::INFINITY, scene.polygons.sky),
                 Some((th, ti, a, b)) => {
                     let tri = m.triangles[ti];
-                    let w0 = 1.0 - a - b;
-                    let n = (m.normals[tri.v[0] as usize] * w0
-                        + m.normals[tri.v[1] as usize] * a
-                        + m.normals[tri.v[2] as usize] * b)
-                        .normalize_or_zero();
-                    let uv = m.uvs[tri.v[0] as usize] * w0
-                        + m.uvs[tri.v[1] as usize] * a
-                        + m.uvs[tri.v[2] as usize] * b;
+                    let (n, uv) = m.surface_at(ti, a, b);
                     let surf = &scene.polygons.surfaces[tri.surface as usize];
                     let tex = surf
                         .texture

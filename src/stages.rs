@@ -298,6 +298,16 @@ fn scalar_stage(
     }
 }
 
+/// The RGB channels `f` gives each pixel, interleaved.
+fn rgb_of<P>(px: &[P], f: &dyn Fn(&P) -> glam::Vec3) -> Vec<f32> {
+    px.iter()
+        .flat_map(|p| {
+            let c = f(p);
+            [c.x, c.y, c.z]
+        })
+        .collect()
+}
+
 fn rgb_stage(name: &'static str, w: u32, h: u32, data: Vec<f32>) -> Stage {
     let view = data.iter().map(|c| to_u8(*c)).collect();
     Stage {
@@ -330,14 +340,7 @@ pub fn render_section2(
     }
     // The trace makes every stage at once; its time is reported on the first.
     let px = crate::section2::render(scene, w, h, ms, &mut |_| {})?;
-    let v3 = |f: &dyn Fn(&crate::section2::PixelResult) -> glam::Vec3| -> Vec<f32> {
-        px.iter()
-            .flat_map(|p| {
-                let c = f(p);
-                [c.x, c.y, c.z]
-            })
-            .collect()
-    };
+    let v3 = |f: &dyn Fn(&crate::section2::PixelResult) -> glam::Vec3| rgb_of(&px, f);
     let mut out = Vec::with_capacity(8);
     out.push(scalar_stage(
         "optical-depth",
@@ -408,14 +411,7 @@ fn render_cylinders(
 ) -> Result<Vec<Stage>, Error> {
     use crate::needles::NeedlePixel;
     let px = crate::needles::render(scene, w, h)?;
-    let v3 = |f: &dyn Fn(&NeedlePixel) -> glam::Vec3| -> Vec<f32> {
-        px.iter()
-            .flat_map(|p| {
-                let c = f(p);
-                [c.x, c.y, c.z]
-            })
-            .collect()
-    };
+    let v3 = |f: &dyn Fn(&NeedlePixel) -> glam::Vec3| rgb_of(&px, f);
     let mut out = Vec::with_capacity(7);
     out.push(scalar_stage(
         "coverage",
@@ -482,14 +478,7 @@ pub fn render_section3(
         .unwrap_or(1)
         .max(2) as f32
         - 1.0;
-    let v3 = |f: &dyn Fn(&crate::section3::VolumePixel) -> glam::Vec3| -> Vec<f32> {
-        px.iter()
-            .flat_map(|p| {
-                let c = f(p);
-                [c.x, c.y, c.z]
-            })
-            .collect()
-    };
+    let v3 = |f: &dyn Fn(&crate::section3::VolumePixel) -> glam::Vec3| rgb_of(&px, f);
     let mut out = Vec::with_capacity(6);
     out.push(rgb_stage("terrain", w, h, v3(&|p| p.terrain)));
     progress("terrain");
@@ -576,14 +565,7 @@ pub fn render_landscape(
     let (w, h) = (settings.width, settings.height);
     // One pass makes every stage; its time is reported on the first.
     let px = crate::landscape::render(l, w, h, ls)?;
-    let v3 = |f: &dyn Fn(&crate::landscape::LandscapePixel) -> glam::Vec3| -> Vec<f32> {
-        px.iter()
-            .flat_map(|p| {
-                let c = f(p);
-                [c.x, c.y, c.z]
-            })
-            .collect()
-    };
+    let v3 = |f: &dyn Fn(&crate::landscape::LandscapePixel) -> glam::Vec3| rgb_of(&px, f);
     let mut out = Vec::with_capacity(7);
     let classes: Vec<u8> = px.iter().map(|p| p.class).collect();
     let view = classes
