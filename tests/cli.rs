@@ -358,3 +358,53 @@ fn supersample_is_the_box_filter_of_the_larger_render() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("supersample"), "{}", stderr(&o));
 }
+
+/// A paired sweep (`far-tree --knob distance`): both of its sweeps run, each
+/// value's reference is rendered at that value (`reference-<v>.png`), the
+/// errors are measured inside the tree's box (the `region` column, inside
+/// the image and around its centre column), and the two sweeps share one
+/// comparison plot with two curves.
+#[test]
+fn paired_sweeps_measure_inside_the_tree_and_compare() {
+    let dir = temp_dir("paired");
+    let o = sylva(&[
+        "tradeoff",
+        "far-tree",
+        "--knob",
+        "distance",
+        "--values",
+        "100",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "width=48",
+        "--set",
+        "height=36",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for id in ["far-tree-volumes", "far-tree-polygons"] {
+        let csv = std::fs::read_to_string(dir.join(id).join("sweep.csv")).unwrap();
+        let row = csv.lines().nth(1).unwrap();
+        assert!(row.starts_with("100,"), "{csv}");
+        let region: Vec<u32> = row
+            .rsplit(',')
+            .next()
+            .unwrap()
+            .split(' ')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let [x0, y0, x1, y1] = region[..] else {
+            panic!("{row}")
+        };
+        assert!(
+            x0 < 24 && 24 < x1 && x1 <= 48 && y0 < y1 && y1 <= 36,
+            "{row}"
+        );
+        assert!(csv.contains("at each distance; errors inside the tree's screen box"));
+        assert!(dir.join(id).join("reference-100.png").exists());
+    }
+    let svg = std::fs::read_to_string(dir.join("compare-distance-far-tree.svg")).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 2, "{svg}");
+    let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(index.contains("compare-distance-far-tree.svg"));
+}

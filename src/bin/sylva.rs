@@ -475,16 +475,21 @@ fn tradeoff_cmd(args: &[String]) -> Result<(), Usage> {
         found
     };
     let mut done = Vec::new();
+    let mut with_rows = Vec::new();
     let mut cache = tradeoff::RefCache::new();
     for sw in chosen {
         eprintln!("sylva: tradeoff {} ({} on {})", sw.id, sw.knob, sw.scene);
         let vals = if all { None } else { values.clone() };
         let rows = tradeoff::run_sweep(sw, vals.clone(), &extra, &out, &mut cache)?;
-        let _ = rows;
+        with_rows.push((sw, rows));
         done.push((sw, vals.unwrap_or_else(|| sw.values.clone())));
     }
-    std::fs::write(out.join("index.html"), tradeoff::index_html(&done))
-        .map_err(|e| Usage(format!("{e}")))?;
+    let compared = tradeoff::comparisons(&with_rows, &out)?;
+    std::fs::write(
+        out.join("index.html"),
+        tradeoff::index_html(&done, &compared),
+    )
+    .map_err(|e| Usage(format!("{e}")))?;
     eprintln!("sylva: wrote {}", out.join("index.html").display());
     Ok(())
 }

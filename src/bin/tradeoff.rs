@@ -495,24 +495,38 @@ pub fn run_sweep(
     Ok(rows)
 }
 
-/// An SVG plot of RMSE against seconds, both on log scales, points labelled.
-fn svg(sw: &Sweep, rows: &[Row]) -> String {
-    let (w, h, m) = (480.0, 320.0, 60.0);
-    let lx = |x: f64| x.max(1e-6).log10();
-    let ly = |y: f64| y.max(1e-6).log10();
-    let (x0, x1) = rows.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
-        (a.min(lx(r.seconds)), b.max(lx(r.seconds)))
-    });
-    let (y0, y1) = rows.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
-        (a.min(ly(r.rmse)), b.max(ly(r.rmse)))
-    });
+/// One curve of a plot: its name and its points `(x, y, label)`.
+struct Series {
+    name: String,
+    points: Vec<(f64, f64, String)>,
+}
+
+const COLOURS: [&str; 4] = ["steelblue", "darkorange", "seagreen", "firebrick"];
+
+/// An SVG plot of RMSE (log) against `x_label` (log): labelled axes with
+/// their ranges, each series a polyline with labelled points and a legend.
+fn plot(title: &str, x_label: &str, series: &[Series]) -> String {
+    let (w, h, m) = (520.0, 340.0, 60.0);
+    let l = |v: f64| v.max(1e-6).log10();
+    let all = series.iter().flat_map(|s| s.points.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y, _) in all {
+        x0 = x0.min(l(*x));
+        x1 = x1.max(l(*x));
+        y0 = y0.min(l(*y));
+        y1 = y1.max(l(*y));
+    }
     let (x0, x1) = (x0 - 0.1, x1 + 0.1);
     let (y0, y1) = (y0 - 0.1, y1 + 0.1);
-    let px = |x: f64| m + (lx(x) - x0) / (x1 - x0) * (w - 1.5 * m);
-    let py = |y: f64| h - m - (ly(y) - y0) / (y1 - y0) * (h - 1.5 * m);
+    let px = |x: f64| m + (l(x) - x0) / (x1 - x0) * (w - 1.5 * m);
+    let py = |y: f64| h - m - (l(y) - y0) / (y1 - y0) * (h - 1.5 * m);
     let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n");
     let _ = writeln!(s, "<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>");
-    let _ = writeln!(s, "<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{}: {} on {} (error vs time, log-log)</text>", w / 2.0, sw.id, sw.knob, sw.scene);
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{title}</text>",
+        w / 2.0
+    );
     let _ = writeln!(
         s,
         "<line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>",
@@ -526,34 +540,118 @@ fn svg(sw: &Sweep, rows: &[Row]) -> String {
         h - m,
         m / 2.0
     );
-    let _ = writeln!(
-        s,
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">seconds (log10 from {:.2} to {:.2})</text>",
-        w / 2.0,
-        h - m / 2.5,
-        x0,
-        x1
-    );
+    let _ = writeln!(s, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{x_label} (log10 from {:.2} to {:.2})</text>", w / 2.0, h - m / 2.5, x0, x1);
     let _ = writeln!(s, "<text x=\"14\" y=\"{}\" transform=\"rotate(-90 14 {})\" text-anchor=\"middle\">RMSE vs reference (log10 from {:.2} to {:.2})</text>", h / 2.0, h / 2.0, y0, y1);
-    let pts: Vec<String> = rows
-        .iter()
-        .map(|r| format!("{:.1},{:.1}", px(r.seconds), py(r.rmse)))
-        .collect();
-    let _ = writeln!(
-        s,
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"steelblue\"/>",
-        pts.join(" ")
-    );
-    for r in rows {
-        let _ = writeln!(s, "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"steelblue\"/><text x=\"{:.1}\" y=\"{:.1}\">{}={}</text>", px(r.seconds), py(r.rmse), px(r.seconds) + 6.0, py(r.rmse) - 6.0, sw.knob, r.value);
+    for (k, se) in series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        let pts: Vec<String> = se
+            .points
+            .iter()
+            .map(|(x, y, _)| format!("{:.1},{:.1}", px(*x), py(*y)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\"/>",
+            pts.join(" ")
+        );
+        for (x, y, label) in &se.points {
+            let _ = writeln!(s, "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"{c}\"/><text x=\"{:.1}\" y=\"{:.1}\">{label}</text>", px(*x), py(*y), px(*x) + 6.0, py(*y) - 6.0);
+        }
+        if series.len() > 1 {
+            let ly = 36.0 + 14.0 * k as f64;
+            let _ = writeln!(s, "<rect x=\"{}\" y=\"{}\" width=\"10\" height=\"10\" fill=\"{c}\"/><text x=\"{}\" y=\"{}\">{}</text>", w - 190.0, ly - 9.0, w - 175.0, ly, se.name);
+        }
     }
     s.push_str("</svg>\n");
     s
 }
 
+/// A sweep's curve: RMSE against seconds, or, for a paired sweep (whose
+/// knob moves the scene), against the knob's value.
+fn series(sw: &Sweep, rows: &[Row]) -> Series {
+    Series {
+        name: String::from(sw.id),
+        points: rows
+            .iter()
+            .map(|r| {
+                let x = if sw.paired {
+                    r.value.parse::<f64>().unwrap_or(r.seconds)
+                } else {
+                    r.seconds
+                };
+                (x, r.rmse, format!("{}={}", sw.knob, r.value))
+            })
+            .collect(),
+    }
+}
+
+fn x_label(sw: &Sweep) -> &'static str {
+    if sw.paired {
+        sw.knob
+    } else {
+        "seconds"
+    }
+}
+
+/// The SVG plot of one sweep.
+fn svg(sw: &Sweep, rows: &[Row]) -> String {
+    let what = if sw.paired {
+        "error vs knob"
+    } else {
+        "error vs time"
+    };
+    plot(
+        &format!("{}: {} on {} ({what}, log-log)", sw.id, sw.knob, sw.scene),
+        x_label(sw),
+        &[series(sw, rows)],
+    )
+}
+
+/// Sweeps of one scene and knob against one reference (texels against
+/// cylinders, volumes against polygons) in one plot: `DIR/compare-<knob>-<scene>.svg`.
+pub fn comparisons(done: &[(&Sweep, Vec<Row>)], dir: &Path) -> Result<Vec<String>, Usage> {
+    let mut files = Vec::new();
+    for (i, (sw, _)) in done.iter().enumerate() {
+        let same: Vec<&(&Sweep, Vec<Row>)> = done
+            .iter()
+            .filter(|(o, _)| {
+                o.scene == sw.scene && o.knob == sw.knob && o.reference == sw.reference
+            })
+            .collect();
+        // Once per group, at its first member.
+        let first = done.iter().position(|(o, _)| {
+            o.scene == sw.scene && o.knob == sw.knob && o.reference == sw.reference
+        });
+        if same.len() < 2 || first != Some(i) {
+            continue;
+        }
+        let name = format!("compare-{}-{}.svg", sw.knob, sw.scene);
+        let series: Vec<Series> = same.iter().map(|(o, rows)| series(o, rows)).collect();
+        let title = format!(
+            "{} on {}: {}",
+            sw.knob,
+            sw.scene,
+            same.iter()
+                .map(|(o, _)| o.id)
+                .collect::<Vec<_>>()
+                .join(" vs ")
+        );
+        std::fs::write(dir.join(&name), plot(&title, x_label(sw), &series))
+            .map_err(|e| Usage(format!("{e}")))?;
+        files.push(name);
+    }
+    Ok(files)
+}
+
 /// `index.html`: every sweep's plot and its coarsest, middle and finest images.
-pub fn index_html(done: &[(&Sweep, Vec<String>)]) -> String {
+pub fn index_html(done: &[(&Sweep, Vec<String>)], compared: &[String]) -> String {
     let mut s = String::from("<!doctype html><html><head><meta charset=\"utf-8\"><title>sylva trade-offs</title></head><body><h1>sylva: speed against accuracy</h1>\n");
+    if !compared.is_empty() {
+        s.push_str("<h2>Techniques against one ground truth</h2>\n");
+        for f in compared {
+            let _ = writeln!(s, "<img src=\"{f}\">");
+        }
+    }
     for (sw, values) in done {
         let _ = writeln!(s, "<h2>{} ({} on {})</h2><p><a href=\"{0}/sweep.csv\">sweep.csv</a></p><img src=\"{0}/plot.svg\"><br>", sw.id, sw.knob, sw.scene);
         let picks = [values.first(), values.get(values.len() / 2), values.last()];
