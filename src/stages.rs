@@ -547,6 +547,11 @@ pub fn render_landscape(
     settings: &Settings,
     progress: &mut dyn FnMut(&'static str),
 ) -> Result<Vec<Stage>, Error> {
+    if settings.cylinders {
+        return Err(Error::Degenerate(alloc::string::String::from(
+            "conifer-mode=cylinders is the ground truth of the §2 scenes (pine, needle-bundle); a landscape draws its conifers and grass as texels",
+        )));
+    }
     let ls = crate::landscape::LandscapeSettings {
         sz_size: settings.sz_size,
         march: crate::section2::MarchSettings {

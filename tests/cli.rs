@@ -408,3 +408,29 @@ fn paired_sweeps_measure_inside_the_tree_and_compare() {
     let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
     assert!(index.contains("compare-distance-far-tree.svg"));
 }
+
+/// The §2 ground truth is for the §2 scenes: a landscape refuses it by name
+/// (exit 2, nothing written), a grid whose needles are unknown is named.
+#[test]
+fn cylinders_outside_the_section2_scenes_are_refused() {
+    let dir = temp_dir("cylinders-refused");
+    let o = sylva(&[
+        "render",
+        "landscape",
+        "--set",
+        "conifer-mode=cylinders",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("conifer-mode=cylinders"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("landscape").exists());
+}
