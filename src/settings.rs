@@ -214,6 +214,35 @@ impl Settings {
         Ok(())
     }
 
+    /// §2's ray-marching settings (`gamma`, `step`, `shadow-step`, `bsp`).
+    pub fn march(&self) -> crate::section2::MarchSettings {
+        crate::section2::MarchSettings {
+            gamma: self.gamma,
+            step: self.step,
+            shadow_step: self.shadow_step,
+            bsp: self.bsp,
+        }
+    }
+
+    /// §3's settings (`step`, shared with §2, `level-bias`, `light-grid`).
+    pub fn volume(&self) -> crate::section3::VolumeSettings {
+        crate::section3::VolumeSettings {
+            step: self.step,
+            level_bias: self.level_bias,
+            light_grid: self.light_grid,
+        }
+    }
+
+    /// The landscape's settings: §1's SZ size and shadow mode, §2's and §3's.
+    pub fn landscape(&self) -> crate::landscape::LandscapeSettings {
+        crate::landscape::LandscapeSettings {
+            sz_size: self.sz_size,
+            march: self.march(),
+            volume: self.volume(),
+            shadow_mode: self.shadow_mode,
+        }
+    }
+
     /// The settings the renderer samples at: width and height times
     /// `supersample`, `supersample` 1. Refused when a side would exceed
     /// [`MAX_SIDE`].

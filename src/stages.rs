@@ -328,12 +328,7 @@ pub fn render_section2(
     settings: &Settings,
     progress: &mut dyn FnMut(&'static str),
 ) -> Result<Vec<Stage>, Error> {
-    let ms = crate::section2::MarchSettings {
-        gamma: settings.gamma,
-        step: settings.step,
-        shadow_step: settings.shadow_step,
-        bsp: settings.bsp,
-    };
+    let ms = settings.march();
     let (w, h) = (settings.width, settings.height);
     if settings.cylinders {
         return render_cylinders(scene, w, h, progress);
@@ -462,11 +457,7 @@ pub fn render_section3(
     settings: &Settings,
     progress: &mut dyn FnMut(&'static str),
 ) -> Result<Vec<Stage>, Error> {
-    let vs = crate::section3::VolumeSettings {
-        step: settings.step,
-        level_bias: settings.level_bias,
-        light_grid: settings.light_grid,
-    };
+    let vs = settings.volume();
     let (w, h) = (settings.width, settings.height);
     // The render makes every stage at once; its time is reported on the first.
     let px = crate::section3::render(scene, w, h, vs)?;
@@ -552,21 +543,7 @@ pub fn render_landscape(
             "conifer-mode=cylinders is the ground truth of the §2 scenes (pine, needle-bundle); a landscape draws its conifers and grass as texels",
         )));
     }
-    let ls = crate::landscape::LandscapeSettings {
-        sz_size: settings.sz_size,
-        march: crate::section2::MarchSettings {
-            gamma: settings.gamma,
-            step: settings.step,
-            shadow_step: settings.shadow_step,
-            bsp: settings.bsp,
-        },
-        volume: crate::section3::VolumeSettings {
-            step: settings.step,
-            level_bias: settings.level_bias,
-            light_grid: settings.light_grid,
-        },
-        shadow_mode: settings.shadow_mode,
-    };
+    let ls = settings.landscape();
     let (w, h) = (settings.width, settings.height);
     // One pass makes every stage; its time is reported on the first.
     let px = crate::landscape::render(l, w, h, ls)?;

@@ -69,22 +69,7 @@ fn small() -> sylva::settings::Settings {
 }
 
 fn render(l: &Landscape, s: &sylva::settings::Settings) -> Vec<LandscapePixel> {
-    let ls = LandscapeSettings {
-        sz_size: s.sz_size,
-        march: sylva::section2::MarchSettings {
-            gamma: s.gamma,
-            step: s.step,
-            shadow_step: s.shadow_step,
-            bsp: s.bsp,
-        },
-        volume: sylva::section3::VolumeSettings {
-            step: s.step,
-            level_bias: s.level_bias,
-            light_grid: s.light_grid,
-        },
-        shadow_mode: s.shadow_mode,
-    };
-    sylva::landscape::render(l, s.width, s.height, ls).unwrap()
+    sylva::landscape::render(l, s.width, s.height, s.landscape()).unwrap()
 }
 
 /// The landscape holds every technique: near broadleaf by polygons, near

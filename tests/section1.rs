@@ -480,7 +480,7 @@ fn c3_empty_sz_texel_at(sz: &sylva::section1::SzBuffer, x_w: f64, y_w: f64) -> b
 /// the empty-texel reading a band of ground behind the box was shadowed.
 #[test]
 fn ground_beyond_the_sz_far_plane_is_lit() {
-    let mut s = sylva::scenes::default_settings("far-tree").unwrap();
+    let s = sylva::scenes::default_settings("far-tree").unwrap();
     let l = sylva::scenes::far_tree(&s).unwrap();
     assert!(l.polygons.mesh.triangles.len() == 1, "the ground alone");
     let m = sylva::section1::light_clip_from_bounds(
