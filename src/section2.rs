@@ -11,7 +11,7 @@
 
 use crate::bsp::{Aabb, Bsp, Visit};
 use crate::error::Error;
-use crate::lighting::{GlLighting, Light};
+use crate::lighting::GlLighting;
 use crate::math;
 use crate::rng::Pcg32;
 use crate::scene::{Camera, Scene};
@@ -265,6 +265,33 @@ impl TexelBox {
     pub fn aabb(&self) -> Aabb {
         Aabb::of(&self.corners)
     }
+
+    /// A11: the smallest world voxel edge of the box, the minimum over its 12
+    /// edges of the edge's length divided by the grid's voxel count along
+    /// that edge's axis (u-edges: corners 0–1, 2–3, 4–5, 6–7 over `nu`;
+    /// v-edges: 0–2, 1–3, 4–6, 5–7 over `nv`; w-edges: 0–4, 1–5, 2–6, 3–7
+    /// over `nw`), taken in that order. `Δs = step × this` on every ray.
+    pub fn smallest_voxel_edge(&self, grid: &TexelGrid) -> f32 {
+        let c = &self.corners;
+        let mut e = f32::INFINITY;
+        for (a, b, n) in [
+            (0, 1, grid.nu),
+            (2, 3, grid.nu),
+            (4, 5, grid.nu),
+            (6, 7, grid.nu),
+            (0, 2, grid.nv),
+            (1, 3, grid.nv),
+            (4, 6, grid.nv),
+            (5, 7, grid.nv),
+            (0, 4, grid.nw),
+            (1, 5, grid.nw),
+            (2, 6, grid.nw),
+            (3, 7, grid.nw),
+        ] {
+            e = e.min((c[b] - c[a]).length() / n as f32);
+        }
+        e
+    }
 }
 
 /// Needles rasterised into a texel's voxels: sub-samples per voxel edge (A texel
@@ -480,14 +507,7 @@ impl Accel {
         let box_edge = scene
             .boxes
             .iter()
-            .map(|b| {
-                let g = &scene.grids[b.grid];
-                let c = &b.corners;
-                let eu = (c[1] - c[0]).length() / g.nu as f32;
-                let ev = (c[2] - c[0]).length() / g.nv as f32;
-                let ew = (c[4] - c[0]).length() / g.nw as f32;
-                eu.min(ev).min(ew)
-            })
+            .map(|b| b.smallest_voxel_edge(&scene.grids[b.grid]))
             .collect();
         Accel {
             bsp: bsp.then(|| Bsp::build(&boxes)),
@@ -659,11 +679,101 @@ impl<'a> Ctx<'a> {
     }
 }
 
+/// One sample position on a ray through a texel box (A11).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct MarchSample {
+    /// Ray parameter of the sample.
+    pub t: f32,
+    /// The box.
+    pub b: usize,
+    /// Sample index within the box.
+    pub k: u32,
+    /// The segment length it stands for.
+    pub ds: f32,
+}
+
+/// What one texel sample adds, before the compositing weight: the single
+/// §2 shading path of `pine`, `needle-bundle` and the landscape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ShadedSample {
+    /// Density ρ of the voxel.
+    pub rho: f32,
+    /// Optical depth of the segment, `γ·ρ·Δs`.
+    pub sigma_ds: f32,
+    /// Opacity `1 − e^{−γρΔs}` (A7).
+    pub alpha: f32,
+    /// The light fraction `I/I0` (E7, A10).
+    pub frac: f32,
+    /// `I0 · C · (frac · Ψd)` (E3, E6 without ρ: A7).
+    pub diffuse: Vec3,
+    /// `I0 · (frac · Ψs)` (E4; A13: the light's colour only).
+    pub specular: Vec3,
+    /// `Ia · C · Ka` (A8).
+    pub ambient: Vec3,
+}
+
 impl Ctx<'_> {
+    /// A11: the samples of every box whose bounds the segment `o + t·d`,
+    /// `t ∈ [0, tmax]` crosses, `t_k = t0 + (k + ½)Δs` while `t_k < t1`,
+    /// `Δs = step × ` the box's smallest voxel edge; in box order, then `k`.
+    pub(crate) fn march(&self, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<MarchSample>) {
+        for (b, t0, t1) in self.boxes_on(o, d, tmax) {
+            let ds = self.ms.step * self.accel.box_edge[b];
+            let mut k = 0u32;
+            loop {
+                let t = t0 + (k as f32 + 0.5) * ds;
+                if t >= t1 {
+                    break;
+                }
+                out.push(MarchSample { t, b, k, ds });
+                k += 1;
+            }
+        }
+    }
+
+    /// Shade the sample `s` of a ray of direction `d` (E3, E4, E6 with the
+    /// decisions A7–A13): `None` where the point is outside the box (A12)
+    /// or its voxel is empty; `light(p, b)` gives the light fraction.
+    pub(crate) fn shade(
+        &self,
+        s: &MarchSample,
+        p: Vec3,
+        d: Vec3,
+        light: &dyn Fn(Vec3, usize) -> f32,
+    ) -> Option<ShadedSample> {
+        let scene = self.scene;
+        let (v, ijk) = self.sample(s.b, p)?;
+        if !(v.rho > 0.0) {
+            return None;
+        }
+        let l = &scene.polygons.light;
+        let i0 = l.sun_rgb();
+        let ia = l.ambient_rgb();
+        let bx = &scene.boxes[s.b];
+        let grid = &scene.grids[bx.grid];
+        let c = Vec3::from(grid.color);
+        let sigma_ds = self.ms.gamma * v.rho * s.ds;
+        let alpha = 1.0 - math::exp(-sigma_ds);
+        let tan = t1_tangent(bx, grid.centre(ijk), v.t);
+        let frac = light(p, s.b);
+        let psi_d = e3_diffuse(v.kd, tan, self.to_light);
+        let psi_s = e4_specular(v.ks, tan, self.to_light, d, grid.shininess);
+        Some(ShadedSample {
+            rho: v.rho,
+            sigma_ds,
+            alpha,
+            frac,
+            diffuse: i0 * c * (frac * psi_d),
+            specular: i0 * (frac * psi_s),
+            ambient: ia * c * v.ka,
+        })
+    }
+
     /// Every needle sample on the segment `o + t·d`, `t ∈ [0, tmax]`, as a V1
     /// sample (§2's weight `T_before·(1 − e^{−γρΔs})` is α-compositing with
-    /// `α = 1 − e^{−γρΔs}`), its colour E3 + E4 + E6 with the light fraction
-    /// `light(p, box)`; box `b` becomes source `first_source + b`.
+    /// `α = 1 − e^{−γρΔs}`), its colour [`Ctx::shade`]'s diffuse + specular
+    /// + ambient with the light fraction `light(p, box)`; box `b` becomes
+    /// source `first_source + b`.
     pub(crate) fn samples(
         &self,
         o: Vec3,
@@ -673,40 +783,18 @@ impl Ctx<'_> {
         light: &dyn Fn(Vec3, usize) -> f32,
         out: &mut Vec<crate::section3::Sample>,
     ) {
-        let scene = self.scene;
-        let l = &scene.polygons.light;
-        let i0 = l.sun_rgb();
-        let ia = l.ambient_rgb();
-        for (b, t0, t1) in self.boxes_on(o, d, tmax) {
-            let ds = self.ms.step * self.accel.box_edge[b];
-            let grid = &scene.grids[scene.boxes[b].grid];
-            let c = Vec3::from(grid.color);
-            let mut k = 0u32;
-            loop {
-                let t = t0 + (k as f32 + 0.5) * ds;
-                if t >= t1 {
-                    break;
-                }
-                let p = o + d * t;
-                if let Some((v, ijk)) = self.sample(b, p) {
-                    if v.rho > 0.0 {
-                        let alpha = 1.0 - math::exp(-self.ms.gamma * v.rho * ds);
-                        let tan = t1_tangent(&scene.boxes[b], grid.centre(ijk), v.t);
-                        let frac = light(p, b);
-                        let psi_d = e3_diffuse(v.kd, tan, self.to_light);
-                        let psi_s = e4_specular(v.ks, tan, self.to_light, d, grid.shininess);
-                        let color = i0 * c * (frac * psi_d) + i0 * (frac * psi_s) + ia * c * v.ka;
-                        out.push(crate::section3::Sample {
-                            t,
-                            cell: first_source + b as u32,
-                            k,
-                            alpha,
-                            color,
-                            level: 0,
-                        });
-                    }
-                }
-                k += 1;
+        let mut marched = Vec::new();
+        self.march(o, d, tmax, &mut marched);
+        for s in &marched {
+            if let Some(sh) = self.shade(s, o + d * s.t, d, light) {
+                out.push(crate::section3::Sample {
+                    t: s.t,
+                    cell: first_source + s.b as u32,
+                    k: s.k,
+                    alpha: sh.alpha,
+                    color: sh.diffuse + sh.specular + sh.ambient,
+                    level: 0,
+                });
             }
         }
     }
@@ -736,57 +824,28 @@ impl PixelResult {
 /// Trace one eye ray.
 fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
     let scene = ctx.scene;
-    let light: &Light = &scene.polygons.light;
-    let i0 = light.sun_rgb();
-    let ia = light.ambient_rgb();
     let hit = ctx.nearest_triangle(o, d);
     let t_hit = hit.map_or(f32::INFINITY, |h| h.0);
-    // Gather every texel sample in front of the polygon: (t, box, sample index).
-    struct S {
-        t: f32,
-        b: usize,
-        ds: f32,
-    }
-    let mut samples: Vec<S> = Vec::new();
-    for (b, t0, t1) in ctx.boxes_on(o, d, t_hit) {
-        let ds = ctx.ms.step * ctx.accel.box_edge[b];
-        let mut k = 0u32;
-        loop {
-            let t = t0 + (k as f32 + 0.5) * ds;
-            if t >= t1 {
-                break;
-            }
-            samples.push(S { t, b, ds });
-            k += 1;
-        }
-    }
+    // Gather every texel sample in front of the polygon.
+    let mut samples: Vec<MarchSample> = Vec::new();
+    ctx.march(o, d, t_hit, &mut samples);
     // Front to back; ties by box, then by order of making (V1's rule).
     samples.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.b.cmp(&b.b)));
+    let light = |p: Vec3, b: usize| ctx.light_fraction(p, Some(b));
     let mut sums = RaySums::default();
     let mut tau = 0.0f32; // optical depth before the current sample
     for s in &samples {
-        let p = o + d * s.t;
-        let Some((v, ijk)) = ctx.sample(s.b, p) else {
+        let Some(sh) = ctx.shade(s, o + d * s.t, d, &light) else {
             continue;
         };
-        if v.rho <= 0.0 {
-            continue;
-        }
-        let grid = &scene.grids[scene.boxes[s.b].grid];
-        let sigma_ds = ctx.ms.gamma * v.rho * s.ds;
         // Exact for a segment of constant density: T_before·(1 − e^{−σΔs}).
-        let w = math::exp(-tau) * (1.0 - math::exp(-sigma_ds));
-        tau += sigma_ds;
-        let t = t1_tangent(&scene.boxes[s.b], grid.centre(ijk), v.t);
-        let frac = ctx.light_fraction(p, Some(s.b));
-        let c = Vec3::from(grid.color);
-        let psi_d = e3_diffuse(v.kd, t, ctx.to_light);
-        let psi_s = e4_specular(v.ks, t, ctx.to_light, d, grid.shininess);
-        sums.diffuse += i0 * c * (w * frac * psi_d);
-        sums.specular += i0 * (w * frac * psi_s);
-        sums.ambient += ia * c * (w * v.ka);
-        sums.light_weighted += v.rho * frac;
-        sums.rho_sum += v.rho;
+        let w = math::exp(-tau) * sh.alpha;
+        tau += sh.sigma_ds;
+        sums.diffuse += sh.diffuse * w;
+        sums.specular += sh.specular * w;
+        sums.ambient += sh.ambient * w;
+        sums.light_weighted += sh.rho * sh.frac;
+        sums.rho_sum += sh.rho;
     }
     sums.optical_depth = tau;
     let polygon = match hit {

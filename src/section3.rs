@@ -470,7 +470,11 @@ impl<'a> Ctx<'a> {
     }
 
     /// Transmittance toward the sun from `p` through every box (at level
-    /// `level`, step one voxel edge) and 0 if the terrain is in the way.
+    /// `level`, clamped to the levels there are) and 0 if the terrain is in
+    /// the way. A15's exact cut, as on eye rays: in each box, segments of
+    /// one voxel edge from the entry, the last cut at the exit, each sampled
+    /// at its midpoint with its own length, so a uniform box integrates
+    /// exactly.
     pub(crate) fn sun_transmittance(&self, p: Vec3, level: u32) -> f32 {
         let l = self.to_light;
         if self.terrain_hit(p, l).is_some() {
@@ -484,12 +488,13 @@ impl<'a> Ctx<'a> {
             let ds = self.voxel_edge(cell, lv as u32);
             let mut k = 0u32;
             loop {
-                let t = t0 + (k as f32 + 0.5) * ds;
-                if t >= t1 {
+                let start = t0 + k as f32 * ds;
+                if start >= t1 {
                     break;
                 }
-                let q = cell.local(p + l * t);
-                tau += PROJECTION_FACTOR * vol.levels[lv].at(q).density * ds;
+                let len = ds.min(t1 - start);
+                let q = cell.local(p + l * (start + 0.5 * len));
+                tau += PROJECTION_FACTOR * vol.levels[lv].at(q).density * len;
                 k += 1;
             }
         }
@@ -666,7 +671,9 @@ pub fn render_with(
                     let p = cam.eye + d * th;
                     let lit = n.dot(ctx.to_light).max(0.0) * ctx.sun_transmittance(p, LIGHT_LEVEL);
                     let alb = Vec3::new(tex.x, tex.y, tex.z);
-                    (th, alb * (sun * lit + amb))
+                    // Lighting clamped to [0, 1] before the texture
+                    // modulates it, as GL 1.x does (A4, A16).
+                    (th, alb * (sun * lit + amb).clamp(Vec3::ZERO, Vec3::ONE))
                 }
             };
             samples.clear();
