@@ -725,3 +725,38 @@ fn cylinder_render_by_hand() {
         centre.color
     );
 }
+
+/// A11: Δs is `step ×` the smallest of the box's 12 voxel edges. A box
+/// tapering along w from a 1 m square base (corners 0–3, z = 0) to a 0.7 m
+/// square tip (z = 1), 4³ voxels: u- and v-edges are 0.25 at the base and
+/// 0.175 at the tip, w-edges 1/4 = 0.25 (≈ 0.2506 off the axis), so
+/// Δs = 0.175 at step 1. The on-axis ray crosses z ∈ [0, 1]: samples at
+/// (k + ½)·0.175 < 1, k = 0…5, six of them, optical depth γρ·6·0.175
+/// = 1.05·γρ (the edges at corner 0 alone would give Δs = 0.25, four
+/// samples, 1.0·γρ).
+#[test]
+fn a11_step_is_the_smallest_voxel_edge_of_the_box() {
+    let mut corners = [Vec3::ZERO; 8];
+    for (i, c) in corners.iter_mut().enumerate() {
+        let half = if i >> 2 & 1 == 0 { 0.5 } else { 0.35 };
+        let sx = if i & 1 == 0 { -half } else { half };
+        let sy = if i >> 1 & 1 == 0 { -half } else { half };
+        *c = Vec3::new(sx, sy, (i >> 2 & 1) as f32);
+    }
+    let b = TexelBox { corners, grid: 0 };
+    let grid = uniform_grid(4, 0.5);
+    assert_eq!(b.smallest_voxel_edge(&grid), 0.7f32 / 4.0);
+    let scene = box_scene(
+        vec![b],
+        vec![grid],
+        Vec3::new(0.0, 0.0, -5.0),
+        Vec3::new(0.0, 0.0, 1.0),
+    );
+    let r = centre_pixel(&scene, ms(2.0, 1.0));
+    let want = 2.0 * 0.5 * 6.0 * 0.175;
+    assert!(
+        (r.sums.optical_depth as f64 - want).abs() < 1e-6,
+        "optical depth {} (want {want})",
+        r.sums.optical_depth
+    );
+}

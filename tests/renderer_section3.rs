@@ -1,0 +1,263 @@
+//! §3 renderer-level closed forms: what `section3::render` makes of uniform
+//! texcells under an overhead sun, computed in f64 from the rules of
+//! `spec/decisions.md` A14–A15 (and `spec/section3.md`), not by calling the
+//! renderer's helpers.
+//!
+//! The scenes are chosen so that every sample of a ray sees the same light
+//! cache value exactly: the sun is overhead (`to_light = +y`), the eye ray is
+//! horizontal (the centre pixel of an odd-sized image looks along the
+//! camera's axis) at the height of a row of light-cache points, and the
+//! volumes are uniform, so the cache is the same along x and z.
+//!
+//! Tolerance: 2e-6 absolute. The renderer works in f32 (each `exp`, product
+//! and sum rounds to within 6e-8 relative of its value); a pixel is a sum of
+//! at most 16 such terms of values below 1.
+
+use glam::{Vec2, Vec3, Vec4};
+use sylva::lighting::{Light, Material};
+use sylva::scene::{Camera, Mesh, Scene, Surface};
+use sylva::section3::*;
+
+const TOL: f64 = 2e-6;
+const G: f64 = 0.5; // Ross's G for randomly oriented leaves (A14)
+
+/// Sun overhead; the sun's diffuse colour and the ambient sum are chosen so
+/// the unshadowed terrain lighting exceeds 1 in red and green (GL clamps it).
+fn light() -> Light {
+    Light {
+        scene_ambient: Vec4::new(0.2, 0.2, 0.2, 1.0),
+        ambient: Vec4::new(0.1, 0.1, 0.1, 1.0),
+        diffuse: Vec4::new(0.8, 0.75, 0.5, 1.0),
+        specular: Vec4::ZERO,
+        to_light: Vec3::Y,
+    }
+}
+const SUN: [f64; 3] = [0.8, 0.75, 0.5];
+const AMB: [f64; 3] = [0.3, 0.3, 0.3];
+const SKY: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// A uniform volume of `n³` voxels at every level, with a given normal
+/// (length `1 − spread`) and albedo.
+fn uniform(n: u32, density: f32, normal: Vec3, albedo: Vec3, size: Vec3) -> VolumeTexture {
+    let mut levels = Vec::new();
+    let mut m = n;
+    loop {
+        levels.push(VolumeLevel {
+            n: m,
+            voxels: vec![
+                VolumeVoxel {
+                    density,
+                    normal,
+                    albedo
+                };
+                (m * m * m) as usize
+            ],
+        });
+        if m == 1 {
+            break;
+        }
+        m /= 2;
+    }
+    VolumeTexture {
+        levels,
+        size,
+        species: "uniform".into(),
+    }
+}
+
+/// Flat untextured ground (albedo 1) over `[-20, 20]²`, an odd-sized image's
+/// camera at `eye` looking at `target`.
+fn scene(eye: Vec3, target: Vec3, volumes: Vec<VolumeTexture>, cells: Vec<Texcell>) -> VolumeScene {
+    let mut mesh = Mesh::default();
+    terrain_mesh(&mut mesh, 20.0, 4, &|_, _| 0.0, 0);
+    let mat = Material {
+        ambient: Vec4::ONE,
+        diffuse: Vec4::ONE,
+        specular: Vec4::ZERO,
+        emission: Vec4::ZERO,
+        shininess: 0.0,
+    };
+    VolumeScene {
+        polygons: Scene {
+            name: "closed-form".into(),
+            mesh,
+            surfaces: vec![Surface {
+                name: "ground".into(),
+                material: mat,
+                texture: None,
+                alpha_test: false,
+            }],
+            textures: vec![],
+            camera: Camera {
+                eye,
+                target,
+                up: Vec3::Y,
+                fovy_deg: 30.0,
+                near: 0.1,
+                far: 100.0,
+            },
+            light: light(),
+            sky: Vec3::new(SKY[0] as f32, SKY[1] as f32, SKY[2] as f32),
+            trees: vec![],
+        },
+        volumes,
+        cells,
+    }
+}
+
+fn settings() -> VolumeSettings {
+    VolumeSettings {
+        step: 0.5,
+        level_bias: 0.0,
+        light_grid: 4,
+    }
+}
+
+const W: u32 = 9;
+const H: u32 = 9;
+const CENTRE: usize = (4 * W + 4) as usize;
+
+fn close(got: Vec3, want: [f64; 3], what: &str) {
+    for c in 0..3 {
+        let d = (got[c] as f64 - want[c]).abs();
+        assert!(
+            d <= TOL,
+            "{what}: channel {c} is {} not {} (off {d:e})",
+            got[c],
+            want[c]
+        );
+    }
+}
+
+/// A14 + A15: a uniform 2 m texcell (x, z ∈ [−1, 1], y ∈ [1, 3]) seen
+/// horizontally at y = 2.25 under an overhead sun. The light cache point
+/// row at q_y = (2 + ½)/4 = 0.625 is exactly at the ray's height; its value
+/// is the exact-cut transmittance from there to the top, `e^{−G ρ 0.75}`.
+/// Reflectance `(1 − s)|n̂·l| + s/2` with `|normal| = 0.6`: 0.8. Every
+/// sample has the colour `c = albedo·(sun·0.8·T + ambient)`, the ray
+/// crosses 2 m, so `final = c (1 − e^{−2Gρ}) + sky e^{−2Gρ}`; 8 samples
+/// (Δs = ½ × the level-2 voxel of 0.5 m); the level chosen at every sample
+/// is 2 (footprints 0.54–0.65 m against a finest voxel of 0.125 m).
+#[test]
+fn uniform_texcell_under_an_overhead_sun_in_closed_form() {
+    let rho = 0.6f32;
+    let albedo = [0.5, 0.4, 0.3];
+    let size = Vec3::splat(2.0);
+    let vol = uniform(
+        16,
+        rho,
+        Vec3::new(0.0, 0.6, 0.0),
+        Vec3::new(0.5, 0.4, 0.3),
+        size,
+    );
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let s = scene(
+        Vec3::new(0.0, 2.25, 10.0),
+        Vec3::new(0.0, 2.25, 0.0),
+        vec![vol],
+        vec![cell],
+    );
+    let px = render(&s, W, H, settings()).unwrap()[CENTRE];
+    let rho = rho as f64;
+    let t_sun = (-G * rho * 0.75).exp();
+    let (spread, nl) = (0.4, 1.0);
+    let r = (1.0 - spread) * nl + spread * 0.5;
+    assert!((r - 0.8f64).abs() < 1e-12);
+    let t_view = (-G * rho * 2.0).exp();
+    let want: [f64; 3] = core::array::from_fn(|c| {
+        let col = albedo[c] * (SUN[c] * r * t_sun + AMB[c]);
+        col * (1.0 - t_view) + SKY[c] * t_view
+    });
+    close(px.color, want, "final");
+    assert!((px.opacity as f64 - (1.0 - t_view)).abs() <= TOL);
+    assert_eq!(px.samples, 8);
+    assert_eq!(px.boxes, 1);
+    assert!((px.level - 2.0).abs() < 1e-5, "level {}", px.level);
+    // The horizontal ray never meets the ground: the sky is behind.
+    close(px.terrain, SKY, "terrain (sky)");
+}
+
+/// A14: a 2.2 m tall uniform box floating 1 m above the ground casts the
+/// closed-form shadow `e^{−G ρ 2.2}` on the ground under it (exact cut at
+/// the box's top: 4.4 level-2 voxels of 0.5 m; full-length samples would
+/// count 2.0 m), and the terrain's lighting is clamped as GL's:
+/// `1 × clamp(ambient + sun·(n·l)·T, 0, 1)`, so the unshadowed ground is
+/// (1, 1, 0.8), not (1.1, 1.05, 0.8).
+#[test]
+fn a_box_above_the_terrain_casts_the_closed_form_shadow() {
+    let rho = 0.6f32;
+    let size = Vec3::new(2.0, 2.2, 2.0);
+    let vol = uniform(16, rho, Vec3::ZERO, Vec3::splat(0.5), size);
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let eye = Vec3::new(0.0, 0.5, 8.0);
+    let s = scene(eye, Vec3::ZERO, vec![vol], vec![cell]);
+    let px = render(&s, W, H, settings()).unwrap();
+    let t_sun = (-G * rho as f64 * 2.2).exp();
+    let shadowed: [f64; 3] = core::array::from_fn(|c| (AMB[c] + SUN[c] * t_sun).min(1.0));
+    // The eye ray stays below y = 0.5: no box on it, the pixel is the terrain.
+    assert_eq!(px[CENTRE].boxes, 0);
+    close(px[CENTRE].terrain, shadowed, "shadowed terrain");
+    close(px[CENTRE].color, shadowed, "shadowed final");
+    // The leftmost and rightmost pixels of the centre row see the ground at
+    // |x| ≈ 2.1 m (outside the box's footprint |x| ≤ 1): lit, clamped.
+    let lit = [1.0, 1.0, 0.8];
+    for col in [0, W - 1] {
+        let p = &px[(4 * W + col) as usize];
+        close(p.terrain, lit, "lit terrain");
+    }
+}
+
+/// V1 with the sun on (A15): two texcells with identical geometry and
+/// different uniform volumes, seen horizontally at a light-cache row. Both
+/// caches hold `T = e^{−G (ρA + ρB) 0.75}`; the samples coincide in pairs
+/// (same Δs from the same entry) and the tie rule puts box 0 first, so with
+/// `αX = 1 − e^{−G ρX ℓ}`, `ℓ = 0.25`, a pair adds
+/// `P = αA cA + (1 − αA) αB cB` and passes `q = (1 − αA)(1 − αB)`, and the
+/// 8 pairs sum to `P (1 − q⁸)/(1 − q)`. With the order reversed the colour
+/// would be `αB cB + (1 − αB) αA cA` per pair: the test tells them apart.
+#[test]
+fn v1_with_the_sun_on_composites_coincident_samples_in_the_tie_order() {
+    let (ra, rb) = (0.3f32, 0.5f32);
+    let (aa, ab) = ([0.9, 0.2, 0.2], [0.2, 0.3, 0.9]);
+    let size = Vec3::splat(2.0);
+    let n = Vec3::new(0.0, 0.6, 0.0); // reflectance 0.8 under the overhead sun
+    let vols = vec![
+        uniform(16, ra, n, Vec3::new(0.9, 0.2, 0.2), size),
+        uniform(16, rb, n, Vec3::new(0.2, 0.3, 0.9), size),
+    ];
+    let base = Vec3::new(0.0, 1.0, 0.0);
+    let cells = vec![
+        Texcell::new(0, base, size, 0.0, Vec2::ZERO),
+        Texcell::new(1, base, size, 0.0, Vec2::ZERO),
+    ];
+    let s = scene(
+        Vec3::new(0.0, 2.25, 10.0),
+        Vec3::new(0.0, 2.25, 0.0),
+        vols,
+        cells,
+    );
+    let px = render(&s, W, H, settings()).unwrap()[CENTRE];
+    let (ra, rb) = (ra as f64, rb as f64);
+    let t_sun = (-G * (ra + rb) * 0.75).exp();
+    let ell = 0.25;
+    let (al_a, al_b) = (1.0 - (-G * ra * ell).exp(), 1.0 - (-G * rb * ell).exp());
+    let q = (1.0 - al_a) * (1.0 - al_b);
+    let pairs = 8;
+    let t_view = q.powi(pairs);
+    let colour = |alb: [f64; 3], c: usize| alb[c] * (SUN[c] * 0.8 * t_sun + AMB[c]);
+    let want: [f64; 3] = core::array::from_fn(|c| {
+        let p = al_a * colour(aa, c) + (1.0 - al_a) * al_b * colour(ab, c);
+        p * (1.0 - t_view) / (1.0 - q) + SKY[c] * t_view
+    });
+    let reversed: [f64; 3] = core::array::from_fn(|c| {
+        let p = al_b * colour(ab, c) + (1.0 - al_b) * al_a * colour(aa, c);
+        p * (1.0 - t_view) / (1.0 - q) + SKY[c] * t_view
+    });
+    assert_eq!(px.samples, 16);
+    assert_eq!(px.boxes, 2);
+    close(px.color, want, "final (box 0 first)");
+    let apart = (0..3)
+        .map(|c| (want[c] - reversed[c]).abs())
+        .fold(0.0, f64::max);
+    assert!(apart > 100.0 * TOL, "the tie orders differ by only {apart}");
+}
