@@ -223,7 +223,17 @@ pub fn all() -> Vec<(String, String)> {
         item: "E1",
         function: "section2::e1_transparency",
         formula: "T = exp(-r * sum(rho))",
-        tolerance: "{\"kind\": \"ulp\", \"value\": 4}",
+        // Bound on the f32 result's distance from the exact value (first
+        // order in eps = 2^-24): summing in order, each addition rounds its
+        // partial sum s_k, so |d sum| <= eps * sum_{k>=2} s_k; the product
+        // x = -r*sum adds eps*|x|, so |dx| <= eps*(r*sum_{k>=2} s_k + |x|),
+        // which moves exp(x) by at most 2^24*|dx| ulps (an f32 is below
+        // 2^24 of its ulps); libm's expf adds < 1 ulp, rounding the exact
+        // value to f32 1/2 ulp. Largest over the cases: the seeded one
+        // (r = 3, six terms, partial sums 11.37 after the first, |x| = 10.68):
+        // 3*11.37 + 10.68 + 1.5 = 46.3 ulps, so 48. (A result that
+        // underflows to 0, `rho huge`, is 0 in every precision.)
+        tolerance: "{\"kind\": \"ulp\", \"value\": 48}",
         cases: Vec::new(),
     };
     let mut e1 = |name: &str, r: f32, rho: &[f32]| {
@@ -458,7 +468,19 @@ pub fn all() -> Vec<(String, String)> {
         item: "T1",
         function: "section2::t1_tangent",
         formula: "t = normalize(world(p_c + t_T) - world(p_c)); zero when equal",
-        tolerance: "{\"kind\": \"absolute\", \"value\": 1e-6}",
+        // Bound on the f32 result's distance from the exact unit vector
+        // (first order in eps = 2^-24). world() is three rounds of lerps
+        // a + (b - a)*t; each adds, per component, (1 - t)e_a + t*e_b (its
+        // inputs' errors) + 2*eps*|b - a|*t (subtraction, product) +
+        // eps*|result| (sum): at most 2.52e-7 for these corners (|coordinates|
+        // up to 1.47). Rounding p_c + t_T moves P2 by at most
+        // sum_j |J_ij|*eps*|q_j| <= 3.4e-8, and P2 - P1 rounds by eps*|d_i|,
+        // so |d(P2 - P1)| <= 6.0e-7. A vector d moved by delta changes
+        // direction by at most 2|delta|/|d|: with |P2 - P1| = 0.035 (the
+        // seeded case, the shortest) that is 3.43e-5; normalising in f32
+        // (dot, sqrt, reciprocal, product) adds 4.5 eps: 3.45e-5, so 4e-5.
+        // The cancellation in P2 - P1 is the reason it is far above 1e-6.
+        tolerance: "{\"kind\": \"absolute\", \"value\": 4e-5}",
         cases: Vec::new(),
     };
     for (name, pc, tt) in [
