@@ -187,11 +187,14 @@ pub fn render(
             } else {
                 let p = sc.position[i];
                 let (ca, cb) = (Vec3::from(a.rgb[i]), Vec3::from(b.rgb[i]));
-                // Shadowed by polygons (S5): B; lit: B + (A − B)·T_media.
-                let c = if mask[i] != 0 {
+                // Shadowed by polygons (S5): B; lit: B + (A − B)·T_media;
+                // a PCF mask value m in between scales the direct light by
+                // the lit fraction 1 − m/255 (exactly 1 or 0 for the SZ test).
+                let c = if mask[i] == 255 {
                     cb
                 } else {
-                    cb + (ca - cb) * media(p, None)
+                    let lit = 1.0 - mask[i] as f32 / 255.0;
+                    cb + (ca - cb) * (lit * media(p, None))
                 };
                 let tri = (id - 1) as usize;
                 let cls = l

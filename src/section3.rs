@@ -570,6 +570,11 @@ pub(crate) fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sampl
             vol.levels.len(),
         );
         let ds = ctx.vs.step * ctx.voxel_edge(cell, entry_level);
+        // A14: normals are covectors. The volume's normals live in the
+        // metric frame the tree was filtered in (reference × size), so the
+        // world normal is `(axes⁻¹)ᵀ · diag(size) · n`: column j of this
+        // matrix is `size_j ×` row j of `axes⁻¹`.
+        let normal_from_volume = cell.inverse.transpose() * Mat3::from_diagonal(vol.size);
         // Segments of length Δs from the entry, the last one cut at the exit;
         // each sampled at its midpoint (A11), so a uniform box integrates exactly.
         let mut k = 0u32;
@@ -585,7 +590,7 @@ pub(crate) fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sampl
             let vx = vol.levels[level as usize].at(q);
             if vx.density > 0.0 {
                 let alpha = 1.0 - math::exp(-PROJECTION_FACTOR * vx.density * len);
-                let world_normal = cell.axes * vx.normal;
+                let world_normal = normal_from_volume * vx.normal;
                 let n = if world_normal.length() > 0.0 {
                     world_normal.normalize() * vx.normal.length().min(1.0)
                 } else {

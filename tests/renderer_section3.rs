@@ -261,3 +261,38 @@ fn v1_with_the_sun_on_composites_coincident_samples_in_the_tie_order() {
         .fold(0.0, f64::max);
     assert!(apart > 100.0 * TOL, "the tie orders differ by only {apart}");
 }
+
+/// A14: voxel normals are covectors of the frame the volume was filtered
+/// in (metres): a texcell of the volume's own size and no yaw or shear maps
+/// that frame to the world unchanged, so a normal at 45° stays at 45°
+/// whatever the box's proportions. In a 2 × 4 × 2 m box (twice as tall as
+/// wide), the stored normal `0.8·(1, 1, 0)/√2` (spread 0.2) under an
+/// overhead sun reflects `0.8·cos 45° + 0.2·½`; mapping it like a point
+/// (`axes · n`) would tilt it to `(1, 2, 0)/√5` and reflect
+/// `0.8·2/√5 + 0.1`. The ray at y = 3.5 is on the cache row q_y = 0.625,
+/// 1.5 m under the top.
+#[test]
+fn tilted_voxel_normals_transform_as_covectors_in_a_tall_texcell() {
+    let rho = 0.6f32;
+    let albedo = [0.5, 0.4, 0.3];
+    let size = Vec3::new(2.0, 4.0, 2.0);
+    let n = Vec3::new(1.0, 1.0, 0.0).normalize() * 0.8;
+    let vol = uniform(16, rho, n, Vec3::new(0.5, 0.4, 0.3), size);
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let s = scene(
+        Vec3::new(0.0, 3.5, 10.0),
+        Vec3::new(0.0, 3.5, 0.0),
+        vec![vol],
+        vec![cell],
+    );
+    let px = render(&s, W, H, settings()).unwrap()[CENTRE];
+    let rho = rho as f64;
+    let t_sun = (-G * rho * 1.5).exp();
+    let r = 0.8 * core::f64::consts::FRAC_1_SQRT_2 + 0.2 * 0.5;
+    let t_view = (-G * rho * 2.0).exp();
+    let want: [f64; 3] = core::array::from_fn(|c| {
+        let col = albedo[c] * (SUN[c] * r * t_sun + AMB[c]);
+        col * (1.0 - t_view) + SKY[c] * t_view
+    });
+    close(px.color, want, "final");
+}
