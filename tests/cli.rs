@@ -27,7 +27,7 @@ fn scenes_lists_the_built_in_scenes() {
     assert!(o.status.success());
     assert_eq!(
         String::from_utf8_lossy(&o.stdout),
-        "broadleaf\npoplars-sunset\nwillow-sunshine\nbroadleaf-1m\npine\nneedle-bundle\nforest\noverlap\nlandscape\nfar-tree\n"
+        "broadleaf\npoplars-sunset\nwillow-sunshine\nbroadleaf-1m\npine\nneedle-bundle\nforest\noverlap\nvolume-check\nlandscape\nfar-tree\n"
     );
 }
 

@@ -471,3 +471,320 @@ fn forest_has_300_trees_of_several_species_on_hills() {
         .fold((f32::MAX, f32::MIN), |(a, b), y| (a.min(*y), b.max(*y)));
     assert!(hi - lo > 20.0, "hills: {lo}..{hi}");
 }
+
+fn volume_check_scene() -> (VolumeScene, sylva::settings::Settings) {
+    let s = scenes::default_settings("volume-check").unwrap();
+    (scenes::build_volumes("volume-check", &s).unwrap(), s)
+}
+
+/// The float data of the stage `name`.
+fn stage_data(stages: &[sylva::stages::Stage], name: &str) -> Vec<f32> {
+    let st = stages.iter().find(|s| s.name == name).unwrap();
+    match &st.data {
+        sylva::stages::StageData::F32 { data, .. } => data.clone(),
+        _ => panic!("{name} is not a float stage"),
+    }
+}
+
+/// `volume-check`'s `level` stage (the α-weighted mean level of each pixel):
+/// some pixel reads level 0 only (mean < ½) and over 20 read a level of 2 or
+/// more (mean ≥ 1.5), so the footprint chooses at least two levels; and no
+/// pixel goes past the closed-form level of the farthest box corner,
+/// `floor(log2(t·θ / v0))` with `θ = 2·tan(20°)/120` and `v0` the cell's
+/// smallest edge over 16 (the hedge: 0.8 m / 16, its far corner ~70 m away:
+/// level 3).
+#[test]
+fn volume_check_level_stage_uses_several_levels() {
+    let (scene, s) = volume_check_scene();
+    let stages = sylva::stages::render_section3(&scene, &s, &mut |_| {}).unwrap();
+    let level = stage_data(&stages, "level");
+    let opacity = stage_data(&stages, "opacity");
+    let seen: Vec<f32> = level
+        .iter()
+        .zip(&opacity)
+        .filter(|(_, o)| **o > 0.05)
+        .map(|(l, _)| *l)
+        .collect();
+    let fine = seen.iter().filter(|l| **l < 0.5).count();
+    let coarse = seen.iter().filter(|l| **l >= 1.5).count();
+    let max = seen.iter().copied().fold(0.0f32, f32::max);
+    eprintln!("level 0 only: {fine} pixels; level ≥ 2: {coarse} pixels; max mean level {max}");
+    assert!(fine > 20, "{fine} pixels at level 0");
+    assert!(coarse > 20, "{coarse} pixels at level 2 or more");
+    let theta = 2.0 * 20f64.to_radians().tan() / 120.0;
+    let eye = scene.polygons.camera.eye.as_dvec3();
+    let mut bound = 0.0f64;
+    for c in &scene.cells {
+        let (o, a) = (c.origin.as_dvec3(), c.axes);
+        let edges = [a.x_axis, a.y_axis, a.z_axis].map(|e| e.as_dvec3());
+        let v0 = edges
+            .iter()
+            .map(|e| e.length())
+            .fold(f64::INFINITY, f64::min)
+            / 16.0;
+        for i in 0..8 {
+            let corner = o
+                + edges[0] * (i & 1) as f64
+                + edges[1] * ((i >> 1) & 1) as f64
+                + edges[2] * ((i >> 2) & 1) as f64;
+            let l = ((corner - eye).length() * theta / v0)
+                .max(1.0)
+                .log2()
+                .floor();
+            bound = bound.max(l);
+        }
+    }
+    assert_eq!(bound, 3.0, "the hedge's far end allows level 3");
+    assert!(max as f64 <= bound + 1e-5, "mean level {max} > {bound}");
+}
+
+/// `volume-check`'s crowns end by termination: a pixel through their middle
+/// has `T < TERMINATION` (opacity > 1 − 10⁻⁴), and a dense box added behind
+/// them (crossed by the same rays, off the crowns' shadow rays, which run
+/// toward the sun in front) adds a box to the count but not one sample nor
+/// any colour of the volumes there, while rays past the crowns' rim that cross it gain
+/// samples.
+#[test]
+fn volume_check_dense_crowns_terminate() {
+    let (scene, s) = volume_check_scene();
+    let vs = s.volume();
+    let (w, h) = (s.width, s.height);
+    let before = render(&scene, w, h, vs).unwrap();
+    let mut behind = scene.clone();
+    behind.volumes.push(scenes::uniform_volume(
+        8,
+        2.0,
+        Vec3::splat(0.9),
+        Vec3::splat(8.0),
+    ));
+    let x = -5.0;
+    let z = -12.0;
+    behind.cells.push(Texcell::new(
+        3,
+        Vec3::new(x, scenes::volume_check_height(x, z), z),
+        Vec3::splat(8.0),
+        0.0,
+        scenes::VOLUME_CHECK_SLOPE,
+    ));
+    let after = render(&behind, w, h, vs).unwrap();
+    let (mut ended, mut open) = (0, 0);
+    for (b, a) in before.iter().zip(&after) {
+        if a.boxes != b.boxes + 1 {
+            continue;
+        }
+        if b.opacity > 1.0 - TERMINATION {
+            ended += 1;
+            assert_eq!(a.samples, b.samples);
+            assert_eq!(a.opacity, b.opacity);
+            // The volumes' colour C = final − T × terrain (the terrain behind
+            // may be shadowed by the added box; it shows through T < 10⁻⁴).
+            let volumes = |p: &VolumePixel| p.color - p.terrain * (1.0 - p.opacity);
+            assert!((volumes(a) - volumes(b)).abs().max_element() <= 1e-6);
+        } else if b.opacity < 0.5 {
+            open += 1;
+            assert!(a.samples > b.samples);
+        }
+    }
+    eprintln!("terminated pixels in front of the added box: {ended}; open ones: {open}");
+    assert!(ended > 100, "{ended} terminated pixels");
+    assert!(open > 20, "{open} open pixels");
+}
+
+/// `volume-check`'s voxels are its formula at their centres, in f64: with
+/// `q = (i + ½)/16`, `p = 2q − 1`, `r² = p.x² + p.y² + wz·p.z²`, where
+/// `r² < 1` density `peak·(1 − r²)`, normal `(p.x, |p.y|, wz·p.z)`, albedo
+/// `tint·(½ + ½q.y)`, empty elsewhere; a level-1 voxel is its eight children merged
+/// area-weighted, the last level the mean of all 4096.
+#[test]
+fn volume_check_voxels_follow_their_formula() {
+    use glam::DVec3;
+    let (scene, _) = volume_check_scene();
+    let peaks = [
+        scenes::VOLUME_CHECK_DENSE,
+        scenes::VOLUME_CHECK_DENSE,
+        scenes::VOLUME_CHECK_HEDGE,
+    ];
+    // The crowns are balls (wz = 1), the hedge the same cross-section all
+    // along its length (wz = 0).
+    let wzs = [1.0, 1.0, 0.0];
+    let formula = |i: u32, j: u32, k: u32, peak: f64, tint: DVec3, wz: f64| {
+        let q = (DVec3::new(i as f64, j as f64, k as f64) + 0.5) / 16.0;
+        let p = q * 2.0 - 1.0;
+        let r2 = p.x * p.x + p.y * p.y + wz * p.z * p.z;
+        if r2 >= 1.0 {
+            return (0.0, DVec3::ZERO, DVec3::ZERO);
+        }
+        (
+            peak * (1.0 - r2),
+            DVec3::new(p.x, p.y.abs(), wz * p.z),
+            tint * (0.5 + 0.5 * q.y),
+        )
+    };
+    let close = |a: DVec3, b: Vec3| (a - b.as_dvec3()).abs().max_element() < 1e-5;
+    let (mut short, mut long) = (0, 0);
+    for (v, vol) in scene.volumes.iter().enumerate() {
+        let (peak, tint, wz) = (
+            peaks[v] as f64,
+            scenes::VOLUME_CHECK_TINTS[v].as_dvec3(),
+            wzs[v],
+        );
+        assert_eq!(
+            vol.levels.iter().map(|l| l.n).collect::<Vec<_>>(),
+            vec![16, 8, 4, 2, 1]
+        );
+        let l0 = &vol.levels[0];
+        for k in 0..16 {
+            for j in 0..16 {
+                for i in 0..16 {
+                    let vx = l0.voxels[((k * 16 + j) * 16 + i) as usize];
+                    let (d, n, a) = formula(i, j, k, peak, tint, wz);
+                    assert!(
+                        (vx.density as f64 - d).abs() < 1e-5 * peak,
+                        "{v} {i} {j} {k}"
+                    );
+                    assert!(
+                        close(n, vx.normal) && close(a, vx.albedo),
+                        "{v} {i} {j} {k}"
+                    );
+                    if d > 0.0 {
+                        short += (n.length() < 0.3) as u32;
+                        long += (n.length() > 0.9) as u32;
+                    }
+                }
+            }
+        }
+        // Level 1, voxel (1, 2, 3): children (2..4, 4..6, 6..8).
+        let (mut area, mut nsum, mut asum) = (0.0, DVec3::ZERO, DVec3::ZERO);
+        for k in 6..8 {
+            for j in 4..6 {
+                for i in 2..4 {
+                    let (d, n, a) = formula(i, j, k, peak, tint, wz);
+                    area += d;
+                    nsum += n * d;
+                    asum += a * d;
+                }
+            }
+        }
+        let vx = vol.levels[1].voxels[(3 * 8 + 2) * 8 + 1];
+        assert!((vx.density as f64 - area / 8.0).abs() < 1e-5 * peak);
+        assert!(close(nsum / area, vx.normal) && close(asum / area, vx.albedo));
+        let mut all = 0.0;
+        for k in 0..16 {
+            for j in 0..16 {
+                for i in 0..16 {
+                    all += formula(i, j, k, peak, tint, wz).0;
+                }
+            }
+        }
+        let top = vol.levels[4].voxels[0].density as f64;
+        assert!((top - all / 4096.0).abs() < 1e-4 * peak, "{top}");
+    }
+    assert!(
+        short > 0 && long > 0,
+        "normal lengths vary: {short} short, {long} long"
+    );
+}
+
+/// `volume-check`'s texcells stand on its sloped plane `y = 0.12 x − 0.06 z`
+/// (the terrain's vertices are on it too): the four corners of every base
+/// are on the plane, their heights differ (sheared, not level), vertical
+/// edges stay vertical, and the two crowns have the very same box.
+#[test]
+fn volume_check_texcells_are_sheared_to_the_slope() {
+    let (scene, _) = volume_check_scene();
+    let plane = |x: f64, z: f64| 0.12 * x - 0.06 * z;
+    assert_eq!(scenes::VOLUME_CHECK_SLOPE, Vec2::new(0.12, -0.06));
+    for p in &scene.polygons.mesh.positions {
+        assert!((p.y as f64 - plane(p.x as f64, p.z as f64)).abs() < 1e-4);
+    }
+    for c in &scene.cells {
+        let mut heights = Vec::new();
+        for (u, w) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
+            let p = (c.origin + c.axes * Vec3::new(u, 0.0, w)).as_dvec3();
+            assert!(
+                (p.y - plane(p.x, p.z)).abs() < 1e-4,
+                "corner {p} off the plane by {}",
+                p.y - plane(p.x, p.z)
+            );
+            heights.push(p.y);
+        }
+        let spread = heights.iter().copied().fold(f64::MIN, f64::max)
+            - heights.iter().copied().fold(f64::MAX, f64::min);
+        assert!(spread > 0.1, "base sheared: corners differ by {spread} m");
+        assert_eq!(c.axes.y_axis.x, 0.0);
+        assert_eq!(c.axes.y_axis.z, 0.0);
+    }
+    assert_eq!(scene.cells[0].origin, scene.cells[1].origin);
+    assert_eq!(scene.cells[0].axes, scene.cells[1].axes);
+    assert_ne!(scene.cells[0].volume, scene.cells[1].volume);
+}
+
+/// The box blur of the fuzzy comparison (the mean of the (2r+1)² pixels
+/// around each, edges clamped), in f64, per channel of an RGB image.
+fn box_blur(img: &[f32], w: usize, h: usize, r: i64) -> Vec<f64> {
+    let mut out = vec![0.0; img.len()];
+    for y in 0..h as i64 {
+        for x in 0..w as i64 {
+            for ch in 0..3 {
+                let mut sum = 0.0;
+                for dy in -r..=r {
+                    for dx in -r..=r {
+                        let xx = (x + dx).clamp(0, w as i64 - 1) as usize;
+                        let yy = (y + dy).clamp(0, h as i64 - 1) as usize;
+                        sum += img[(yy * w + xx) * 3 + ch] as f64;
+                    }
+                }
+                out[(y as usize * w + x as usize) * 3 + ch] =
+                    sum / ((2 * r + 1) * (2 * r + 1)) as f64;
+            }
+        }
+    }
+    out
+}
+
+/// A15's tie rule shows in `final` beyond the recommended fuzzy comparison
+/// (radius 1, 0.02, 1 %): `volume-check` with its two coincident crowns'
+/// indices swapped (green first) differs, after the blur, by more than 0.02
+/// at more than 1 % of the pixels. Nothing else changes: the crowns have the
+/// same density, so `terrain` and `opacity` are bit for bit the same, and
+/// with `α` equal at each tie the difference is `Σ T·α²·(c₀ − c₁)`: red
+/// first can only have more red and less green.
+#[test]
+fn volume_check_tie_order_changes_final_beyond_the_fuzzy_tolerance() {
+    let (scene, s) = volume_check_scene();
+    let mut swapped = scene.clone();
+    swapped.cells.swap(0, 1);
+    assert_ne!(swapped.cells[0].volume, scene.cells[0].volume);
+    let a = sylva::stages::render_section3(&scene, &s, &mut |_| {}).unwrap();
+    let b = sylva::stages::render_section3(&swapped, &s, &mut |_| {}).unwrap();
+    for name in ["terrain", "opacity", "box-count", "sample-count"] {
+        assert_eq!(stage_data(&a, name), stage_data(&b, name), "{name}");
+    }
+    let (fa, fb) = (stage_data(&a, "final"), stage_data(&b, "final"));
+    for (pa, pb) in fa.chunks(3).zip(fb.chunks(3)) {
+        assert!(pa[0] >= pb[0] && pa[1] <= pb[1], "{pa:?} vs {pb:?}");
+    }
+    let raw = fa
+        .iter()
+        .zip(&fb)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0f32, f32::max);
+    let (w, h) = (s.width as usize, s.height as usize);
+    let (ba, bb) = (box_blur(&fa, w, h, 1), box_blur(&fb, w, h, 1));
+    let mut failing = 0;
+    let mut worst = 0.0f64;
+    for p in 0..w * h {
+        let d = (0..3)
+            .map(|ch| (ba[p * 3 + ch] - bb[p * 3 + ch]).abs())
+            .fold(0.0, f64::max);
+        worst = worst.max(d);
+        failing += (d > 0.02) as usize;
+    }
+    let fraction = failing as f64 / (w * h) as f64;
+    eprintln!(
+        "tie order swapped: final differs by up to {raw} (raw), {worst:.4} after the blur; {failing} of {} pixels ({:.2} %) beyond 0.02",
+        w * h,
+        100.0 * fraction
+    );
+    assert!(fraction > 0.01, "{:.2} % of pixels", 100.0 * fraction);
+}

@@ -1,9 +1,9 @@
 //! Snapshots of every stage of every technique (§1 `broadleaf`,
 //! `poplars-sunset`, `willow-sunshine`; §2 `pine`, `needle-bundle` and its
-//! cylinder ground truth; §3 `forest`, `overlap`; the landscape; `far-tree`
-//! both ways; a supersampled render): a text summary (size, per-channel
-//! min/max/mean, digest) and the PNG view, stored in the top-level
-//! `snapshots/` folder. A changed snapshot is a decision: review
+//! cylinder ground truth; §3 `forest`, `overlap`, `volume-check`; the
+//! landscape; `far-tree` both ways; a supersampled render): a text summary
+//! (size, per-channel min/max/mean, digest) and the PNG view, stored in the
+//! top-level `snapshots/` folder. A changed snapshot is a decision: review
 //! the image, then say why in the commit message.
 
 use std::fmt::Write as _;
@@ -166,6 +166,12 @@ fn forest_every_stage() {
 #[test]
 fn overlap_every_stage() {
     snapshot("overlap", "80", "60", &[]);
+}
+
+/// At its default size, where its tests measure it.
+#[test]
+fn volume_check_every_stage() {
+    snapshot("volume-check", "160", "120", &[]);
 }
 
 #[test]
