@@ -359,23 +359,41 @@ fn a8_literal_ambient_glows_in_empty_space_and_the_renderer_does_not() {
     assert_eq!(r.transparency, 1.0);
 }
 
-/// Emission in the opaque limit: a very dense box shows its surface colour:
-/// ambient → Ia·Ka·C = 0.3·0.8 = 0.24, and (light straight down, t along z,
-/// view along z) diffuse → I0·C·Kd·sin(t, l) = 0.8 (its first sample is lit:
-/// the light's path through the box above it is short but dense, so less).
+/// Emission in the opaque limit: a very dense box (ρ = 1, γ = 10⁴, Δs =
+/// 0.05 m, so σ = γρΔs = 500) shows its surface colour: the first sample's
+/// weight is 1 − e^{−500} = 1 and every later one is e^{−500·k}·… = 0, so
+/// ambient = Ia·Ka·C = 0.3·0.8 = 0.24 and (light straight down, t along z,
+/// view along z: sin(t, l) = 1, E4's base 0) diffuse = I0·C·Kd·frac = 0.8·frac,
+/// specular 0, with frac the first sample's light fraction (E7, A10, A11):
+/// - on the centre line (y = 0) its light ray crosses 0.4 m of the box:
+///   shadow samples (Δs_l = 0.05) at 0.025 … 0.375, 8 of them, frac =
+///   e^{−γρ·8·0.05} = e^{−4000}, which is 0 in f32 and in f64: diffuse 0;
+/// - 0.01 m under the top (y = 0.39) the path, 0.01 m, is shorter than half a
+///   shadow step: no shadow sample, frac = 1: diffuse 0.8.
 #[test]
 fn opaque_limit_shows_the_ambient_colour() {
     let b = cuboid(Vec3::new(-0.4, -0.4, 0.0), Vec3::splat(0.8), 0);
-    let scene = box_scene(
-        vec![b],
-        vec![uniform_grid(8, 1.0)],
-        Vec3::new(0.0, 0.0, -3.0),
-        Vec3::ZERO,
-    );
-    let r = centre_pixel(&scene, ms(1.0e4, 0.5));
-    assert_relative_eq!(r.sums.ambient.x, 0.24, epsilon = 1e-4);
-    assert_eq!(r.transparency, 0.0);
-    assert!(r.sums.diffuse.x >= 0.0 && r.sums.diffuse.x <= 0.8);
+    for (y, frac) in [(0.0f32, (-4000.0f64).exp()), (0.39, 1.0)] {
+        let scene = box_scene(
+            vec![b.clone()],
+            vec![uniform_grid(8, 1.0)],
+            Vec3::new(0.0, y, -3.0),
+            Vec3::new(0.0, y, 0.0),
+        );
+        let r = centre_pixel(&scene, ms(1.0e4, 0.5));
+        assert_eq!(r.transparency, 0.0);
+        for k in 0..3 {
+            // f32 products of exact inputs: within an ulp or two.
+            assert_relative_eq!(r.sums.ambient[k], 0.24, max_relative = 1e-6);
+            assert_relative_eq!(
+                r.sums.diffuse[k] as f64,
+                0.8 * frac,
+                epsilon = 1e-7,
+                max_relative = 1e-6
+            );
+            assert_eq!(r.sums.specular[k], 0.0);
+        }
+    }
 }
 
 /// E7 in the renderer: a sample's light is attenuated by the rest of its own
@@ -393,13 +411,33 @@ fn e7_shadow_through_own_and_other_texels_and_polygons() {
         Vec3::ZERO,
     );
     let r = centre_pixel(&scene, ms(2.0, 0.5));
-    // The ρ-weighted mean light over the eye ray's samples (all at y = 0):
-    // own rest 0.4 m, other 0.5 m → exp(−2·0.1·0.9) = 0.83527021.
+    // The ρ-weighted mean light over the eye ray's 16 samples (all at y = 0,
+    // so all with the same light ray): own box, Δs_l = 0.05, samples at
+    // 0.025 … 0.375 before the top at 0.4 m: 8 × 0.05 = 0.4 m exactly; the
+    // other box (voxel edge 0.5/8 = 0.0625, Δs_l = 0.03125) crossed over
+    // 0.5 m: 16 × 0.03125 = 0.5 m exactly. So exp(−2·0.1·0.9) = 0.83527021
+    // with no sampling error. What f32 leaves (u = 2⁻²⁴): the optical depth
+    // is a sum of 24 rounded terms, ≤ 27 u relative of 0.18, about 5 u absolute,
+    // which exp turns into 5 u relative, plus 1 u for exp; Σ ρ·frac and Σ ρ are
+    // sums of 16 terms, ≤ 15 u each, and the product and the quotient 1 u
+    // each: ≤ 38 u ≈ 2.3e-6 in all.
     assert_relative_eq!(
-        r.sums.light_weighted / r.sums.rho_sum,
-        (-0.18f32).exp(),
-        epsilon = 2e-3
+        r.sums.light_weighted as f64 / r.sums.rho_sum as f64,
+        (-0.18f64).exp(),
+        max_relative = 38.0 * f32::EPSILON as f64 / 2.0
     );
+    // An opaque triangle at y = 3 over both boxes (the eye ray, at y = 0,
+    // runs parallel to it): every sample's light is 0 (A10).
+    let mut blocked = scene.clone();
+    let m = &mut blocked.polygons.mesh;
+    let a = m.vertex(Vec3::new(-5.0, 3.0, -5.0), Vec3::Y, Vec2::ZERO);
+    let b = m.vertex(Vec3::new(5.0, 3.0, -5.0), Vec3::Y, Vec2::ZERO);
+    let c = m.vertex(Vec3::new(0.0, 3.0, 8.0), Vec3::Y, Vec2::ZERO);
+    m.triangle(a, b, c, 0);
+    let r = centre_pixel(&blocked, ms(2.0, 0.5));
+    assert!(r.sums.rho_sum > 0.0);
+    assert_eq!(r.sums.light_weighted, 0.0);
+    assert_eq!(r.sums.diffuse, Vec3::ZERO);
 }
 
 /// R1: the BSP changes no bit of the image.
