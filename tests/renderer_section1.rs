@@ -234,7 +234,8 @@ fn check_image(
 /// colour lit with −n. Eye on +z, quad in z = 0 with n = −z, sun
 /// (0, 0.6, 0.8): lit with −n = +z, n⊙L = 0.8 and n⊙h = 1.8/√3.6; lit with n
 /// it would be ambient and emission only. Every pixel strictly inside holds
-/// the f64 equation with −n; every pixel outside the sky.
+/// the f64 equation with −n, to 1e-6 (the renderer's f32 lighting is good to
+/// a few ulps of 1; 1.0e-7 is seen); every pixel outside the sky.
 #[test]
 fn back_face_takes_the_colour_lit_with_the_negated_normal() {
     let cam = Camera {
@@ -274,8 +275,9 @@ fn back_face_takes_the_colour_lit_with_the_negated_normal() {
 /// uv (0, 0)…(1, 1) seen obliquely, textured with 4 × 2 texels of distinct
 /// colours. At each pixel the uv is the perspective-correct interpolation
 /// (f64, from the snapped vertices), the texel is `(⌊4s⌋, ⌊2t⌋)`, and the
-/// pixel is the lit colour (f64 GL equation, n = +z) times texel/255.
-/// Pixels whose uv is within 0.02 texel of a texel edge are skipped.
+/// pixel is the lit colour (f64 GL equation, n = +z) times texel/255, to
+/// 1e-6 (f32 products of f32 values; 4.2e-8 is seen). Pixels whose uv is
+/// within 0.02 texel of a texel edge are skipped; every texel is checked.
 #[test]
 fn textured_quad_is_lit_colour_times_nearest_texel() {
     let cam = Camera {
