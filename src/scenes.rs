@@ -584,7 +584,7 @@ impl Builder {
     }
 }
 
-/// `broadleaf` (P1, Figs. 1–5): one quaking aspen on a 60 m ground, sun high to one side.
+/// `broadleaf` (the paper's Figs. 1–5): one quaking aspen on a 60 m ground, sun high to one side.
 pub fn broadleaf(s: &Settings) -> Result<Scene, Error> {
     let mut b = Builder::new(s.seed, 30.0);
     b.plant("quaking-aspen", 0, Vec3::ZERO, s)?;
@@ -1135,7 +1135,7 @@ pub fn far_tree_setup(s: &Settings) -> Result<(weber_penn::Tree, Vec3, Vec3, Cam
 /// `far-tree` (the §3 ground truth): one quaking aspen `distance` metres
 /// away on flat ground, classified like every landscape tree: far → its
 /// volumetric texture (the one [`species_volume`] filters from this very
-/// tree), near → its full P2 polygons. `far-fraction=1` forces the volume,
+/// tree), near → its full Weber–Penn polygons. `far-fraction=1` forces the volume,
 /// a tiny `far-fraction` the polygons, so the same tree can be drawn both
 /// ways at any distance (`spec/tradeoffs.md`).
 pub fn far_tree(s: &Settings) -> Result<crate::landscape::Landscape, Error> {

@@ -640,7 +640,7 @@ pub fn shadow_mask(sc: &ScBuffer, sz: &SzBuffer) -> Vec<u8> {
         .collect()
 }
 
-/// How the shadow mask is made (setting `shadow-mode`; P7's ground truth and
+/// How the shadow mask is made (setting `shadow-mode`; the ground truth of the speed–accuracy sweeps, and
 /// the accuracy it buys).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShadowMode {

@@ -841,7 +841,7 @@ fn bad_scenes_are_errors() {
     assert!(s.validate().is_err());
 }
 
-/// P7's ground truth: the exact ray-cast shadow mode matches the closed-form
+/// The sweeps' ground truth: the exact ray-cast shadow mode matches the closed-form
 /// shadow at every ground pixel but those within 1/64 pixel of an edge, with
 /// no band at all around the outline or the seam (the SZ-buffer needs two
 /// texels); PCF agrees with the binary test where a whole 3×3 neighbourhood

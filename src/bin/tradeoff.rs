@@ -1,5 +1,5 @@
 //! `sylva tradeoff`: sweep one setting, measure time and error against a
-//! converged reference, write a CSV, an SVG plot and images (P7).
+//! converged reference, write a CSV, an SVG plot and images.
 
 use super::{render_scene, Usage};
 use std::fmt::Write as _;
