@@ -6,6 +6,7 @@
 //! `ulp`, `position`, `fuzzy`.
 
 use crate::error::Error;
+use crate::math;
 use crate::output::decode_pfm;
 use std::format;
 use std::path::Path;
@@ -202,12 +203,12 @@ pub fn compare(
         sq += d * d;
     }
     let n = reference.data.len().max(1) as f64;
-    let rmse = (sq / n).sqrt();
+    let rmse = math::sqrt64(sq / n);
     let peak = if reference.float { 1.0 } else { 255.0 };
     let psnr = if rmse == 0.0 {
         f64::INFINITY
     } else {
-        20.0 * (peak / rmse).log10()
+        20.0 * math::log10_64(peak / rmse)
     };
     let (r, c) = match method {
         Method::Fuzzy(radius) => (blur(reference, radius), blur(candidate, radius)),

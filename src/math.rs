@@ -22,6 +22,12 @@ pub fn sqrt64(x: f64) -> f64 {
     libm::sqrt(x)
 }
 
+/// `log10` in f64 (PSNR of `sylva compare` and the trade-off plots).
+#[inline]
+pub fn log10_64(x: f64) -> f64 {
+    libm::log10(x)
+}
+
 /// Sine of `x` radians.
 #[inline]
 pub fn sin(x: f32) -> f32 {

@@ -355,7 +355,7 @@ fn errors(r: &Stage, c: &Stage, rect: Option<[u32; 4]>) -> Errors {
     }
     Errors {
         bias: signed / (n * ch).max(1) as f64,
-        rmse: (sq / (n * ch).max(1) as f64).sqrt(),
+        rmse: sylva::math::sqrt64(sq / (n * ch).max(1) as f64),
         max_error: max,
         over: over as f64 / n.max(1) as f64,
     }
@@ -507,7 +507,7 @@ const COLOURS: [&str; 4] = ["steelblue", "darkorange", "seagreen", "firebrick"];
 /// their ranges, each series a polyline with labelled points and a legend.
 fn plot(title: &str, x_label: &str, series: &[Series]) -> String {
     let (w, h, m) = (520.0, 340.0, 60.0);
-    let l = |v: f64| v.max(1e-6).log10();
+    let l = |v: f64| sylva::math::log10_64(v.max(1e-6));
     let all = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for (x, y, _) in all {
