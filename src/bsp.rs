@@ -228,35 +228,6 @@ impl Bsp {
         self.nodes.len()
     }
 
-    /// The nearest hit along the ray `o + t·d`, `t ∈ [0, ∞)`: `hit(p)` tests
-    /// primitive `p` and gives `(t, u, v)`; the result is `(t, p, u, v)` with
-    /// the smallest `t`, ties to the smaller `p`. Leaves come front to back,
-    /// so the walk ends at the first leaf whose exit is at or past the best
-    /// hit (a primitive in a later leaf cannot be nearer).
-    pub fn nearest(
-        &self,
-        o: Vec3,
-        d: Vec3,
-        hit: &mut impl FnMut(usize) -> Option<(f32, f32, f32)>,
-    ) -> Option<(f32, usize, f32, f32)> {
-        let mut best: Option<(f32, usize, f32, f32)> = None;
-        self.traverse(o, d, 0.0, f32::INFINITY, &mut |prims, _, t1| {
-            for &p in prims {
-                let p = p as usize;
-                if let Some((t, u, v)) = hit(p) {
-                    if best.is_none_or(|(bt, bi, _, _)| t < bt || (t == bt && p < bi)) {
-                        best = Some((t, p, u, v));
-                    }
-                }
-            }
-            match best {
-                Some((bt, _, _, _)) if bt <= t1 => Visit::Stop,
-                _ => Visit::Continue,
-            }
-        });
-        best
-    }
-
     /// Visit, front to back, every leaf the segment `o + t·d`, `t ∈ [tmin, tmax]`,
     /// passes through: `visit(primitives, t_enter, t_exit)`. A primitive lying in
     /// several leaves is reported once per leaf.

@@ -20,13 +20,12 @@ use crate::error::Error;
 use crate::gl::Viewport;
 use crate::lighting::Terms;
 use crate::math;
+use crate::media::{v1_composite_each, v1_sort, Sample};
 use crate::scene::{Camera, Scene};
 pub use crate::scenes::Technique;
 use crate::section1::{self, shadow_test, Workspace};
 use crate::section2::{MarchSettings, TexelScene};
-use crate::section3::{
-    self, v1_composite, v1_sort, Sample, VolumeScene, VolumeSettings, LIGHT_LEVEL,
-};
+use crate::section3::{self, VolumeScene, VolumeSettings, LIGHT_LEVEL};
 use crate::weber_penn::TreeClass;
 use alloc::vec::Vec;
 use glam::Vec3;
@@ -215,13 +214,11 @@ pub fn render(
                 &mut samples,
             );
             v1_sort(&mut samples);
-            let (c, t, used, _) = v1_composite(&samples);
-            // Split the composite by technique (same weights as v1_composite).
+            // Split the composite by technique with its own weights.
             let mut layers = [Vec3::ZERO; 3]; // conifer, far, grass
             let mut weights = [0.0f32; 3];
-            let mut tt = 1.0f32;
-            for smp in &samples[..used as usize] {
-                let w = tt * smp.alpha;
+            let (c, t, _, _) = v1_composite_each(&samples, &mut |i, w| {
+                let smp = &samples[i];
                 let k = if smp.cell < n_cells {
                     1
                 } else if ((smp.cell - n_cells) as usize) < l.grass_first_box {
@@ -231,8 +228,7 @@ pub fn render(
                 };
                 layers[k] += smp.color * w;
                 weights[k] += w;
-                tt *= 1.0 - smp.alpha;
-            }
+            });
             let layer_weight = if id == 0 { 0.0 } else { t };
             let mut best = (layer_weight, layer_class);
             for (k, cls) in [(0, class::CONIFER), (1, class::FAR), (2, class::GRASS)] {

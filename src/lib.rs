@@ -45,9 +45,11 @@ pub mod gl;
 pub mod landscape;
 pub mod lighting;
 pub mod math;
+pub mod media;
 pub mod needles;
 #[cfg(feature = "std")]
 pub mod output;
+pub mod raycast;
 pub mod rng;
 pub mod scene;
 #[cfg(feature = "std")]

@@ -18,11 +18,12 @@
 //! other needle (a needle's own shading is already in E3/E4). Polygons are
 //! lit as in [`crate::section2::render`] with that hard shadow.
 
-use crate::bsp::{Aabb, Bsp, Visit};
+use crate::bsp::{Aabb, Bsp};
 use crate::error::Error;
 use crate::math;
+use crate::raycast::{ray_triangle, Candidates, Hit, RAY_T_MIN};
 use crate::scene::Camera;
-use crate::section2::{e3_diffuse, e4_specular, lit_polygon, ray_triangle, TexelScene, RAY_T_MIN};
+use crate::section2::{e3_diffuse, e4_specular, lit_polygon, TexelScene};
 use alloc::string::String;
 use alloc::vec::Vec;
 use glam::Vec3;
@@ -184,9 +185,9 @@ struct World<'a> {
 impl World<'_> {
     /// Nearest hit `(t, primitive, u, v)`: triangles first in the index
     /// space, then capsules (skipped without `needles`); ties by index.
-    fn nearest(&self, o: Vec3, d: Vec3, needles: bool) -> Option<(f32, usize, f32, f32)> {
+    fn nearest(&self, o: Vec3, d: Vec3, needles: bool) -> Option<Hit> {
         let m = &self.scene.polygons.mesh;
-        self.bsp.nearest(o, d, &mut |p| {
+        Candidates::Bsp(&self.bsp).nearest(o, d, &mut |p| {
             if p < self.n_tris {
                 let t = &m.triangles[p];
                 let pos = |k: usize| m.positions[t.v[k] as usize];
@@ -203,26 +204,16 @@ impl World<'_> {
     fn blocked(&self, p: Vec3, skip: Option<u32>) -> bool {
         let m = &self.scene.polygons.mesh;
         let l = self.scene.polygons.light.to_light;
-        let mut hit = false;
-        self.bsp
-            .traverse(p, l, 0.0, f32::INFINITY, &mut |prims, _, _| {
-                for &q in prims {
-                    let q = q as usize;
-                    hit = if q < self.n_tris {
-                        let t = &m.triangles[q];
-                        let pos = |k: usize| m.positions[t.v[k] as usize];
-                        ray_triangle(p, l, pos(0), pos(1), pos(2)).is_some()
-                    } else {
-                        let c = &self.caps[q - self.n_tris];
-                        Some(c.needle) != skip && ray_capsule(p, l, c).is_some()
-                    };
-                    if hit {
-                        return Visit::Stop;
-                    }
-                }
-                Visit::Continue
-            });
-        hit
+        Candidates::Bsp(&self.bsp).any(p, l, &mut |q| {
+            if q < self.n_tris {
+                let t = &m.triangles[q];
+                let pos = |k: usize| m.positions[t.v[k] as usize];
+                ray_triangle(p, l, pos(0), pos(1), pos(2)).is_some()
+            } else {
+                let c = &self.caps[q - self.n_tris];
+                Some(c.needle) != skip && ray_capsule(p, l, c).is_some()
+            }
+        })
     }
 }
 
@@ -258,16 +249,16 @@ pub fn render(scene: &TexelScene, width: u32, height: u32) -> Result<Vec<NeedleP
     let cam: &Camera = &scene.polygons.camera;
     let eye_z = cam.eye_z();
     let rays = crate::scene::EyeRays::new(cam, width, height);
-    let lit_polygon = |o: Vec3, d: Vec3, hit: Option<(f32, usize, f32, f32)>| -> Vec3 {
+    let lit_polygon = |o: Vec3, d: Vec3, hit: Option<Hit>| -> Vec3 {
         match hit {
             None => scene.polygons.sky,
-            Some((th, ti, bu, bv)) => {
-                let frac = if world.blocked(o + d * th, None) {
+            Some(h) => {
+                let frac = if world.blocked(o + d * h.t, None) {
                     0.0
                 } else {
                     1.0
                 };
-                lit_polygon(&scene.polygons, eye_z, d, (ti, bu, bv), frac)
+                lit_polygon(&scene.polygons, eye_z, d, (h.index, h.u, h.v), frac)
             }
         }
     };
@@ -279,7 +270,7 @@ pub fn render(scene: &TexelScene, width: u32, height: u32) -> Result<Vec<NeedleP
             let hit = world.nearest(o, d, true);
             let mut px = NeedlePixel::default();
             match hit {
-                Some((t, p, _, _)) if p >= world.n_tris => {
+                Some(Hit { t, index: p, .. }) if p >= world.n_tris => {
                     let c = &world.caps[p - world.n_tris];
                     let at = o + d * t;
                     let tan = (c.b - c.a).normalize_or_zero();

@@ -383,7 +383,7 @@ pub fn scene_mtl(scene: &Scene) -> String {
                 let _ = writeln!(
                     s,
                     "# alpha test: GL_GREATER {}",
-                    crate::section1::ALPHA_TEST_REF
+                    crate::scene::ALPHA_TEST_REF
                 );
             }
         }
@@ -425,7 +425,7 @@ pub fn scene_json(scene: &Scene, settings: &crate::settings::Settings) -> String
     let _ = writeln!(
         s,
         "  \"constants\": {{\"subpixel_bits\": {}, \"depth_clear\": {}, \"alpha_test_ref\": {}, \"two_sided_lighting\": true, \"local_viewer\": false, \"texture_env\": \"GL_MODULATE\", \"texture_filter\": \"GL_NEAREST\", \"texture_wrap\": \"GL_REPEAT\", \"depth_func\": \"GL_LESS\"}},",
-        crate::gl::SUBPIXEL_BITS, crate::gl::DEPTH_CLEAR, crate::section1::ALPHA_TEST_REF
+        crate::gl::SUBPIXEL_BITS, crate::gl::DEPTH_CLEAR, crate::scene::ALPHA_TEST_REF
     );
     s.push_str("  \"surfaces\": [");
     for (i, surf) in scene.surfaces.iter().enumerate() {

@@ -99,6 +99,10 @@ impl Texture {
     }
 }
 
+/// Alpha-test reference: a fragment survives when its alpha is `> 0.5`
+/// (glAlphaFunc(GL_GREATER, 0.5)), in every pass and on every ray (A4).
+pub const ALPHA_TEST_REF: f32 = 0.5;
+
 /// How a surface is drawn: its GL material, texture and alpha test.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Surface {
@@ -108,8 +112,17 @@ pub struct Surface {
     pub material: Material,
     /// Index into [`Scene::textures`], modulating the lit colour (GL_MODULATE).
     pub texture: Option<usize>,
-    /// Alpha-test the texture (`GL_GREATER`, [`crate::section1::ALPHA_TEST_REF`]) in every pass.
+    /// Alpha-test the texture (`GL_GREATER`, [`ALPHA_TEST_REF`]) in every pass.
     pub alpha_test: bool,
+}
+
+impl Surface {
+    /// The alpha test as a property of the surface: whether a fragment or a
+    /// ray hit whose texel alpha is `alpha` is kept (always, for a surface
+    /// without the test).
+    pub fn keeps(&self, alpha: f32) -> bool {
+        !self.alpha_test || alpha > ALPHA_TEST_REF
+    }
 }
 
 /// A perspective camera (gluLookAt + gluPerspective).

@@ -12,6 +12,7 @@ use crate::error::Error;
 use crate::gl::{self, ClipVertex, DepthBuffer, Fragment, Viewport};
 use crate::lighting::{GlLighting, Terms};
 use crate::math;
+use crate::raycast::{ray_triangle, Candidates};
 use crate::scene::{Scene, MAX_TRIANGLES};
 use alloc::vec;
 use alloc::vec::Vec;
@@ -20,9 +21,7 @@ use tiny_skia::{
     BlendMode, FilterQuality, IntSize, Mask, Pixmap, PixmapPaint, PremultipliedColorU8, Transform,
 };
 
-/// Alpha-test reference: a fragment survives when its alpha is `> 0.5`
-/// (glAlphaFunc(GL_GREATER, 0.5)), in every pass (A4).
-pub const ALPHA_TEST_REF: f32 = 0.5;
+pub use crate::scene::ALPHA_TEST_REF;
 
 /// Above this `|light · y|` the light's up reference switches from `+y` to `+z`
 /// (the sun within 2.6° of the zenith), so the light basis never degenerates.
@@ -212,11 +211,9 @@ fn draw<const N: usize>(
                 }
                 _ => None,
             };
-            if surface.alpha_test {
-                if let Some(t) = texel {
-                    if t.w <= ALPHA_TEST_REF {
-                        return;
-                    }
+            if let Some(t) = texel {
+                if !surface.keeps(t.w) {
+                    return;
                 }
             }
             if depth.test_and_write(f.x, f.y, f.depth) {
@@ -712,35 +709,25 @@ pub fn shadow_mask_with(scene: &Scene, sc: &ScBuffer, sz: &SzBuffer, mode: Shado
                     }
                     let p = sc.position[i];
                     let own = (id1 - 1) as usize;
-                    let mut hit = false;
-                    bsp.traverse(p, l, 0.0, f32::INFINITY, &mut |prims, _, _| {
-                        for &t in prims {
-                            let t = t as usize;
-                            if t == own {
-                                continue;
-                            }
-                            let tri = &m.triangles[t];
-                            let pos = |k: usize| m.positions[tri.v[k] as usize];
-                            if let Some((_, u, v)) =
-                                crate::section2::ray_triangle(p, l, pos(0), pos(1), pos(2))
-                            {
-                                let surf = &scene.surfaces[tri.surface as usize];
-                                let opaque = match (surf.alpha_test, surf.texture) {
-                                    (true, Some(tx)) => {
-                                        let uv = m.uvs[tri.v[0] as usize] * (1.0 - u - v)
-                                            + m.uvs[tri.v[1] as usize] * u
-                                            + m.uvs[tri.v[2] as usize] * v;
-                                        scene.textures[tx].sample(uv.x, uv.y).w > ALPHA_TEST_REF
-                                    }
-                                    _ => true,
-                                };
-                                if opaque {
-                                    hit = true;
-                                    return crate::bsp::Visit::Stop;
-                                }
-                            }
+                    let hit = Candidates::Bsp(&bsp).any(p, l, &mut |t| {
+                        if t == own {
+                            return false;
                         }
-                        crate::bsp::Visit::Continue
+                        let tri = &m.triangles[t];
+                        let pos = |k: usize| m.positions[tri.v[k] as usize];
+                        let Some((_, u, v)) = ray_triangle(p, l, pos(0), pos(1), pos(2)) else {
+                            return false;
+                        };
+                        let surf = &scene.surfaces[tri.surface as usize];
+                        match surf.texture {
+                            Some(tx) if surf.alpha_test => {
+                                let uv = m.uvs[tri.v[0] as usize] * (1.0 - u - v)
+                                    + m.uvs[tri.v[1] as usize] * u
+                                    + m.uvs[tri.v[2] as usize] * v;
+                                surf.keeps(scene.textures[tx].sample(uv.x, uv.y).w)
+                            }
+                            _ => true,
+                        }
                     });
                     if hit {
                         255

@@ -9,16 +9,19 @@
 //! weighted like extinction, ambient is weighted by density. Where it departs
 //! from the literal formula the literal function stays and a test shows why.
 
-use crate::bsp::{Aabb, Bsp, Visit};
+use crate::bsp::{Aabb, Bsp};
 use crate::error::Error;
 use crate::lighting::GlLighting;
 use crate::math;
+use crate::raycast::{Candidates, Hit};
 use crate::rng::Pcg32;
 use crate::scene::{Camera, Scene};
 use alloc::format;
 use alloc::string::String;
 use alloc::vec::Vec;
 use glam::{Vec3, Vec4};
+
+pub use crate::raycast::{ray_triangle, RAY_T_MIN};
 
 // ---------------------------------------------------------------------------
 // The equations, literally.
@@ -462,10 +465,6 @@ pub struct MarchSettings {
     pub bsp: bool,
 }
 
-/// Smallest ray parameter counted as a hit (metres), so a shadow ray leaving
-/// a surface does not find that surface again.
-pub const RAY_T_MIN: f32 = 1e-4;
-
 /// Primitive index space of the BSP: triangles first, then texel boxes.
 struct Accel {
     bsp: Option<Bsp>,
@@ -473,30 +472,6 @@ struct Accel {
     n_all: usize,
     /// Smallest world voxel edge of each box.
     box_edge: Vec<f32>,
-}
-
-/// Möller–Trumbore; `(t, u, v)` with `t > RAY_T_MIN`.
-pub fn ray_triangle(o: Vec3, d: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Option<(f32, f32, f32)> {
-    let e1 = b - a;
-    let e2 = c - a;
-    let p = d.cross(e2);
-    let det = e1.dot(p);
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let s = o - a;
-    let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(e1);
-    let v = d.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let t = e2.dot(q) * inv;
-    (t > RAY_T_MIN).then_some((t, u, v))
 }
 
 impl Accel {
@@ -517,24 +492,11 @@ impl Accel {
         }
     }
 
-    /// Visit primitive candidates along a ray (all of them without the BSP).
-    fn for_each(&self, o: Vec3, d: Vec3, tmax: f32, f: &mut impl FnMut(usize) -> bool) {
+    /// Where rays find their primitives: the BSP, or every primitive.
+    fn candidates(&self) -> Candidates<'_> {
         match &self.bsp {
-            Some(bsp) => bsp.traverse(o, d, 0.0, tmax, &mut |prims, _, _| {
-                for &p in prims {
-                    if f(p as usize) {
-                        return Visit::Stop;
-                    }
-                }
-                Visit::Continue
-            }),
-            None => {
-                for p in 0..self.n_all {
-                    if f(p) {
-                        return;
-                    }
-                }
-            }
+            Some(bsp) => Candidates::Bsp(bsp),
+            None => Candidates::All(self.n_all),
         }
     }
 }
@@ -564,45 +526,29 @@ pub(crate) struct Ctx<'a> {
 }
 
 impl<'a> Ctx<'a> {
-    /// Nearest opaque triangle along a ray: `(t, index, u, v)`, smallest `(t, index)`.
-    fn nearest_triangle(&self, o: Vec3, d: Vec3) -> Option<(f32, usize, f32, f32)> {
+    /// Nearest opaque triangle along a ray, smallest `(t, index)`.
+    fn nearest_triangle(&self, o: Vec3, d: Vec3) -> Option<Hit> {
         let m = &self.scene.polygons.mesh;
-        let mut best: Option<(f32, usize, f32, f32)> = None;
-        self.accel.for_each(o, d, f32::INFINITY, &mut |p| {
-            if p < self.accel.n_tris {
-                let t = &m.triangles[p];
-                let pos = |k: usize| m.positions[t.v[k] as usize];
-                if let Some((th, u, v)) = ray_triangle(o, d, pos(0), pos(1), pos(2)) {
-                    let better = match best {
-                        None => true,
-                        Some((bt, bi, _, _)) => th < bt || (th == bt && p < bi),
-                    };
-                    if better {
-                        best = Some((th, p, u, v));
-                    }
-                }
-            }
-            false
-        });
-        best
+        let n_tris = self.accel.n_tris;
+        self.accel.candidates().nearest(o, d, &mut |p| {
+            (p < n_tris).then_some(())?;
+            let t = &m.triangles[p];
+            let pos = |k: usize| m.positions[t.v[k] as usize];
+            ray_triangle(o, d, pos(0), pos(1), pos(2))
+        })
     }
 
     /// Is any opaque triangle hit in `(RAY_T_MIN, ∞)`?
     fn occluded(&self, o: Vec3, d: Vec3) -> bool {
         let m = &self.scene.polygons.mesh;
-        let mut hit = false;
-        self.accel.for_each(o, d, f32::INFINITY, &mut |p| {
-            if p < self.accel.n_tris {
+        let n_tris = self.accel.n_tris;
+        self.accel.candidates().any(o, d, &mut |p| {
+            p < n_tris && {
                 let t = &m.triangles[p];
                 let pos = |k: usize| m.positions[t.v[k] as usize];
-                if ray_triangle(o, d, pos(0), pos(1), pos(2)).is_some() {
-                    hit = true;
-                    return true;
-                }
+                ray_triangle(o, d, pos(0), pos(1), pos(2)).is_some()
             }
-            false
-        });
-        hit
+        })
     }
 
     /// Texel boxes whose bounds the segment `[0, tmax]` crosses, by index, with their `[t0, t1]`.
@@ -618,7 +564,7 @@ impl<'a> Ctx<'a> {
     fn boxes_on(&self, o: Vec3, d: Vec3, tmax: f32) -> Vec<(usize, f32, f32)> {
         let inv_d = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
         let mut found: Vec<usize> = Vec::new();
-        self.accel.for_each(o, d, tmax, &mut |p| {
+        self.accel.candidates().each(o, d, tmax, &mut |p| {
             if p >= self.accel.n_tris {
                 found.push(p - self.accel.n_tris);
             }
@@ -781,13 +727,13 @@ impl Ctx<'_> {
         tmax: f32,
         first_source: u32,
         light: &dyn Fn(Vec3, usize) -> f32,
-        out: &mut Vec<crate::section3::Sample>,
+        out: &mut Vec<crate::media::Sample>,
     ) {
         let mut marched = Vec::new();
         self.march(o, d, tmax, &mut marched);
         for s in &marched {
             if let Some(sh) = self.shade(s, o + d * s.t, d, light) {
-                out.push(crate::section3::Sample {
+                out.push(crate::media::Sample {
                     t: s.t,
                     cell: first_source + s.b as u32,
                     k: s.k,
@@ -825,7 +771,7 @@ impl PixelResult {
 fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
     let scene = ctx.scene;
     let hit = ctx.nearest_triangle(o, d);
-    let t_hit = hit.map_or(f32::INFINITY, |h| h.0);
+    let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
     // Gather every texel sample in front of the polygon.
     let mut samples: Vec<MarchSample> = Vec::new();
     ctx.march(o, d, t_hit, &mut samples);
@@ -850,9 +796,9 @@ fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
     sums.optical_depth = tau;
     let polygon = match hit {
         None => scene.polygons.sky,
-        Some((th, ti, u, v)) => {
-            let frac = ctx.light_fraction(o + d * th, None);
-            lit_polygon(&scene.polygons, eye_z, d, (ti, u, v), frac)
+        Some(h) => {
+            let frac = ctx.light_fraction(o + d * h.t, None);
+            lit_polygon(&scene.polygons, eye_z, d, (h.index, h.u, h.v), frac)
         }
     };
     PixelResult {

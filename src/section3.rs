@@ -10,22 +10,21 @@
 //! the sun by a two-sided Lambert law blended toward the isotropic average by
 //! its normal spread.
 
-use crate::bsp::{Aabb, Bsp, Visit};
+use crate::bsp::{Aabb, Bsp};
 use crate::error::Error;
 use crate::math;
+use crate::raycast::{ray_triangle, Candidates, Hit};
 use crate::scene::{Camera, Mesh, Scene};
 use alloc::format;
 use alloc::string::String;
 use alloc::vec::Vec;
 use glam::{Mat3, Vec2, Vec3, Vec4};
 
+pub use crate::media::{composite_box_by_box, v1_composite, v1_sort, Sample, TERMINATION};
+
 /// Ross's projection factor G: the mean projected area of randomly oriented
 /// leaves per unit leaf area; extinction per metre is `G × area density`.
 pub const PROJECTION_FACTOR: f32 = 0.5;
-/// An eye ray stops compositing when its transmittance falls below this
-/// (what lies behind could change the pixel by less than this fraction).
-pub const TERMINATION: f32 = 1e-4;
-
 /// One voxel of a volumetric texture level.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct VolumeVoxel {
@@ -134,7 +133,7 @@ pub fn filter_volume(
             let pos = p[0] + (p[1] - p[0]) * a + (p[2] - p[0]) * b;
             let t = uv[0] + (uv[1] - uv[0]) * a + (uv[2] - uv[0]) * b;
             let texel = tex.map_or(Vec4::ONE, |tx| tx.sample(t.x, t.y));
-            if surf.alpha_test && texel.w <= crate::section1::ALPHA_TEST_REF {
+            if !surf.keeps(texel.w) {
                 return;
             }
             let q = (pos - lo) / size;
@@ -308,63 +307,6 @@ pub struct VolumeSettings {
     pub light_grid: u32,
 }
 
-/// One sample of V1: where, from which box, in which order, what it adds.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample {
-    /// Distance from the eye along the ray.
-    pub t: f32,
-    /// Box index.
-    pub cell: u32,
-    /// Sample index within its box.
-    pub k: u32,
-    /// Opacity `1 − exp(−σΔs)`.
-    pub alpha: f32,
-    /// Colour it reflects.
-    pub color: Vec3,
-    /// The level it was read from.
-    pub level: u32,
-}
-
-/// Paper V1 (§3): sort the samples of every box by distance from the eye;
-/// ties by box index, then by sample index (A15).
-pub fn v1_sort(samples: &mut [Sample]) {
-    samples.sort_by(|a, b| {
-        a.t.total_cmp(&b.t)
-            .then(a.cell.cmp(&b.cell))
-            .then(a.k.cmp(&b.k))
-    });
-}
-
-/// Paper V1 (§3): composite samples front to back in the order given:
-/// `C += T·α·c`, `T ·= 1 − α`, stopping once `T < TERMINATION`. Returns the
-/// colour, the transmittance left, the samples used and the α-weighted level sum.
-pub fn v1_composite(samples: &[Sample]) -> (Vec3, f32, u32, f32) {
-    let mut c = Vec3::ZERO;
-    let mut t = 1.0f32;
-    let mut used = 0;
-    let mut level = 0.0;
-    for s in samples {
-        if t < TERMINATION {
-            break;
-        }
-        let w = t * s.alpha;
-        c += s.color * w;
-        level += s.level as f32 * w;
-        t *= 1.0 - s.alpha;
-        used += 1;
-    }
-    (c, t, used, level)
-}
-
-/// What V1 forbids: compositing box by box (boxes in index order, each box's
-/// samples front to back), as if boxes never overlapped. For the tests.
-pub fn composite_box_by_box(samples: &[Sample]) -> (Vec3, f32) {
-    let mut by_box: Vec<Sample> = samples.to_vec();
-    by_box.sort_by(|a, b| a.cell.cmp(&b.cell).then(a.k.cmp(&b.k)));
-    let (c, t, _, _) = v1_composite(&by_box);
-    (c, t)
-}
-
 pub(crate) struct Ctx<'a> {
     scene: &'a VolumeScene,
     bsp: Bsp,
@@ -440,26 +382,24 @@ impl<'a> Ctx<'a> {
         e.min_element() / n
     }
 
-    /// Terrain hit nearest along a ray: `(t, triangle)`, smallest `(t, index)`.
-    fn terrain_hit(&self, o: Vec3, d: Vec3) -> Option<(f32, usize, f32, f32)> {
+    /// Terrain hit nearest along a ray, smallest `(t, index)`.
+    fn terrain_hit(&self, o: Vec3, d: Vec3) -> Option<Hit> {
         let m = &self.scene.polygons.mesh;
-        self.bsp.nearest(o, d, &mut |p| {
+        Candidates::Bsp(&self.bsp).nearest(o, d, &mut |p| {
             (p < self.n_tris).then_some(())?;
             let t = &m.triangles[p];
             let pos = |k: usize| m.positions[t.v[k] as usize];
-            crate::section2::ray_triangle(o, d, pos(0), pos(1), pos(2))
+            ray_triangle(o, d, pos(0), pos(1), pos(2))
         })
     }
 
     fn cells_on(&self, o: Vec3, d: Vec3, tmax: f32) -> Vec<(usize, f32, f32)> {
         let mut found: Vec<usize> = Vec::new();
-        self.bsp.traverse(o, d, 0.0, tmax, &mut |prims, _, _| {
-            for &p in prims {
-                if p as usize >= self.n_tris {
-                    found.push(p as usize - self.n_tris);
-                }
+        Candidates::Bsp(&self.bsp).each(o, d, tmax, &mut |p| {
+            if p >= self.n_tris {
+                found.push(p - self.n_tris);
             }
-            Visit::Continue
+            false
         });
         found.sort_unstable();
         found.dedup();
@@ -666,7 +606,12 @@ pub fn render_with(
             let hit = ctx.terrain_hit(cam.eye, d);
             let (t_hit, terrain) = match hit {
                 None => (f32::INFINITY, scene.polygons.sky),
-                Some((th, ti, a, b)) => {
+                Some(Hit {
+                    t: th,
+                    index: ti,
+                    u: a,
+                    v: b,
+                }) => {
                     let tri = m.triangles[ti];
                     let (n, uv) = m.surface_at(ti, a, b);
                     let surf = &scene.polygons.surfaces[tri.surface as usize];
