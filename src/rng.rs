@@ -8,9 +8,77 @@
 /// The LCG multiplier of PCG32 (6364136223846793005).
 pub const PCG32_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
 
-/// The stream sylva uses when a caller gives only a seed (the stream of the
-/// published PCG demo, 54).
-pub const DEFAULT_STREAM: u64 = 54;
+pub use streams::DEFAULT as DEFAULT_STREAM;
+
+/// Every PCG32 stream (`initseq` of `srandom(initstate, initseq)`) sylva draws
+/// from, and the salts of [`child_seed`], named in one place. The values are
+/// part of the determinism contract: changing one changes digests. The table
+/// with what draws from each stream is in `spec/determinism.md`.
+///
+/// Streams derived from an index are functions of it: `bark(k)` is
+/// `TEXTURE + 1 + 2k`, and so on. The ranges stay apart as long as there are
+/// fewer than 49 presets (bark and leaf below [`streams::BUNDLE`]), fewer than 100
+/// bundle and grass variants, and fewer than `2^33` trees.
+pub mod streams {
+    /// The stream of [`super::Pcg32::seeded`], when a caller gives only a seed
+    /// (the stream of the published PCG demo).
+    pub const DEFAULT: u64 = 54;
+    /// Placement: the row jitter of `poplars-sunset` and `broadleaf-1m` and
+    /// the candidate spots of `landscape`'s far forest, drawn in a fixed
+    /// order from `srandom(seed, PLACEMENT)`.
+    pub const PLACEMENT: u64 = 3;
+    /// Every Weber–Penn stem's own generator `srandom(key, STEM)`, and its
+    /// leaves' `srandom(child_seed(key, SALT_LEAVES, 0), STEM)`.
+    pub const STEM: u64 = 7;
+    /// [`super::child_seed`] salt of a stem's child stem `c`.
+    pub const SALT_CHILD: u32 = 1;
+    /// [`super::child_seed`] salt of a stem's clone `j`.
+    pub const SALT_CLONE: u32 = 2;
+    /// [`super::child_seed`] salt of a stem's leaves (index 0).
+    pub const SALT_LEAVES: u32 = 3;
+    /// The seeded cases of the test vectors (`vectors`), on seed
+    /// [`VECTORS_SEED`], not the scene seed.
+    pub const VECTORS: u64 = 7;
+    /// The seed of the test vectors' own generator.
+    pub const VECTORS_SEED: u64 = 2026;
+    /// First stream of the procedural textures, and the ground texture's own.
+    pub const TEXTURE: u64 = 1 << 16;
+    /// The bark texture of species `k` (its index in `weber_penn::PRESETS`):
+    /// `TEXTURE + 1 + 2k`.
+    pub const fn bark(k: u64) -> u64 {
+        TEXTURE + 1 + 2 * k
+    }
+    /// The leaf texture of species `k`: `TEXTURE + 2 + 2k`.
+    pub const fn leaf(k: u64) -> u64 {
+        TEXTURE + 2 + 2 * k
+    }
+    /// First stream of the §2 needle-bundle grids: `TEXTURE + 100`.
+    pub const BUNDLE: u64 = TEXTURE + 100;
+    /// The needles of needle-bundle variant `k`: `BUNDLE + k`.
+    pub const fn bundle(k: u64) -> u64 {
+        BUNDLE + k
+    }
+    /// First stream of `landscape`'s grass grids: `TEXTURE + 200`.
+    pub const GRASS: u64 = TEXTURE + 200;
+    /// The blades of grass variant `k`: `GRASS + k`.
+    pub const fn grass(k: u64) -> u64 {
+        GRASS + k
+    }
+    /// First stream of the trees of a scene: `2^32`.
+    pub const TREE: u64 = 1 << 32;
+    /// Tree `i` of a scene (its yaw, scale, place or look, trunk and stem
+    /// key): `TREE + i`.
+    pub const fn tree(i: u64) -> u64 {
+        TREE + i
+    }
+    /// First stream of the trees §3 volumes are filtered from: `3·2^32`.
+    pub const VOLUME: u64 = 3 << 32;
+    /// The tree the volume of species `k` (its index in
+    /// `weber_penn::PRESETS`) is filtered from: `VOLUME + k`.
+    pub const fn volume(k: u64) -> u64 {
+        VOLUME + k
+    }
+}
 
 /// A PCG32 generator (64-bit state, odd increment).
 ///

@@ -3,7 +3,7 @@
 //! (`spec/vectors/`, format in `spec/oracle.md`).
 
 use crate::lighting::{gl_vertex_color, Light, Material, Terms};
-use crate::rng::Pcg32;
+use crate::rng::{streams, Pcg32};
 use crate::section1::{
     c1_nearer_than_sz, c2_same_idcolor, c3_empty_sz_texel, c3_outside_sz, idcolor_from_index,
 };
@@ -86,7 +86,7 @@ fn f32_out(x: f32) -> String {
 /// Every vector file: `(file name, JSON text)`, in a fixed order.
 pub fn all() -> Vec<(String, String)> {
     let mut files: Vec<(&str, File)> = Vec::new();
-    let mut rng = Pcg32::new(2026, 7);
+    let mut rng = Pcg32::new(streams::VECTORS_SEED, streams::VECTORS);
 
     // PCG32.
     let mut f = File {

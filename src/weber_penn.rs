@@ -11,6 +11,7 @@
 
 use crate::error::Error;
 use crate::math;
+use crate::rng::streams::{self, SALT_CHILD, SALT_CLONE, SALT_LEAVES};
 use crate::rng::{child_seed, Pcg32};
 use crate::scene::Mesh;
 use alloc::format;
@@ -570,12 +571,8 @@ struct Grower<'a> {
     tree: Tree,
 }
 
-/// The PCG32 stream of every stem's own generator.
-pub const STEM_STREAM: u64 = 7;
-/// Salts of [`child_seed`] for a stem's child stems, clones and leaves.
-const SALT_CHILD: u32 = 1;
-const SALT_CLONE: u32 = 2;
-const SALT_LEAVES: u32 = 3;
+/// The PCG32 stream of every stem's own generator ([`streams::STEM`]).
+pub use crate::rng::streams::STEM as STEM_STREAM;
 
 /// Where a stem hangs: its start, direction, a perpendicular, its length and
 /// base radius, and its offset along a parent of length `parent_length`.
@@ -614,7 +611,7 @@ impl Grower<'_> {
             )));
         }
         let lv = self.sp.level[st.level as usize];
-        let rng = &mut Pcg32::new(st.key, STEM_STREAM);
+        let rng = &mut Pcg32::new(st.key, streams::STEM);
         let res = st.segments.max(1);
         let seg = st.length / res as f32;
         let mut pos = st.start;
@@ -783,7 +780,7 @@ impl Grower<'_> {
         let count = math::floor(count + 0.5) as u32;
         // Leaves draw from their own generator, so making them (or not)
         // never changes a stem.
-        let mut leaf_rng = Pcg32::new(child_seed(st.key, SALT_LEAVES, 0), STEM_STREAM);
+        let mut leaf_rng = Pcg32::new(child_seed(st.key, SALT_LEAVES, 0), streams::STEM);
         let rng = if make_stems { rng } else { &mut leaf_rng };
         let mut x = st.x;
         for c in 0..count {

@@ -62,3 +62,74 @@ fn next_f32_is_top_24_bits() {
     // 0xa15c02b7 >> 8 = 0xa15c02 = 10574850; / 2^24.
     assert_eq!(a.next_f32(), 10_574_850.0 / 16_777_216.0);
 }
+
+/// The named streams keep the values the digests were made with
+/// (`spec/determinism.md`): 2^16 = 65536, 2^32 = 4294967296,
+/// 3·2^32 = 12884901888, and the derived streams by their formulas.
+#[test]
+fn named_streams_keep_their_values() {
+    use sylva::rng::streams;
+    assert_eq!(streams::DEFAULT, 54);
+    assert_eq!(streams::PLACEMENT, 3);
+    assert_eq!(streams::STEM, 7);
+    assert_eq!(
+        (
+            streams::SALT_CHILD,
+            streams::SALT_CLONE,
+            streams::SALT_LEAVES
+        ),
+        (1, 2, 3)
+    );
+    assert_eq!((streams::VECTORS_SEED, streams::VECTORS), (2026, 7));
+    assert_eq!(streams::TEXTURE, 65_536);
+    assert_eq!(streams::bark(0), 65_537);
+    assert_eq!(streams::leaf(0), 65_538);
+    assert_eq!(streams::bark(4), 65_545);
+    assert_eq!(streams::leaf(4), 65_546);
+    assert_eq!(streams::bundle(0), 65_636);
+    assert_eq!(streams::bundle(3), 65_639);
+    assert_eq!(streams::grass(0), 65_736);
+    assert_eq!(streams::grass(3), 65_739);
+    assert_eq!(streams::TREE, 4_294_967_296);
+    assert_eq!(streams::tree(181), 4_294_967_477);
+    assert_eq!(streams::VOLUME, 12_884_901_888);
+    assert_eq!(streams::volume(2), 12_884_901_890);
+}
+
+/// No two uses share a stream: every preset's bark and leaf, every bundle
+/// and grass variant, the scene-level streams and the trees are all distinct.
+#[test]
+fn named_streams_do_not_collide() {
+    use sylva::rng::streams;
+    use sylva::scenes::BUNDLE_VARIANTS;
+    let presets = sylva::weber_penn::PRESETS.len() as u64;
+    let mut all = vec![
+        streams::DEFAULT,
+        streams::PLACEMENT,
+        streams::STEM,
+        streams::TEXTURE,
+    ];
+    // `surfaces_for` gives an unknown species the index `PRESETS.len()`.
+    for k in 0..=presets {
+        all.push(streams::bark(k));
+        all.push(streams::leaf(k));
+    }
+    for k in 0..BUNDLE_VARIANTS {
+        all.push(streams::bundle(k));
+        all.push(streams::grass(k));
+    }
+    // The largest `trees` setting is 10000; `landscape` has 187 candidates.
+    for i in [0, 186, 9_999] {
+        all.push(streams::tree(i));
+    }
+    for k in 0..presets {
+        all.push(streams::volume(k));
+    }
+    let mut sorted = all.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    assert_eq!(sorted.len(), all.len(), "{all:?}");
+    assert!(streams::tree(9_999) < streams::VOLUME);
+    assert!(streams::leaf(presets) < streams::BUNDLE);
+    assert!(streams::bundle(BUNDLE_VARIANTS - 1) < streams::GRASS);
+}

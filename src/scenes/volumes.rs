@@ -1,0 +1,339 @@
+//! The §3 scenes (volumes): `forest`, `overlap`, `volume-check`, and the
+//! volumes they draw: a species' volume filtered from one of its trees,
+//! uniform volumes, `volume-check`'s procedural ones.
+
+use super::{daylight, Builder};
+use crate::error::Error;
+use crate::math;
+use crate::rng::{streams, Pcg32};
+use crate::scene::{Camera, Mesh};
+use crate::section3::{
+    filter_volume, terrain_mesh, Texcell, VolumeLevel, VolumeScene, VolumeTexture, VolumeVoxel,
+};
+use crate::settings::Settings;
+use crate::weber_penn::{self, Species, PRESETS};
+use alloc::string::{String, ToString};
+use alloc::vec::Vec;
+use core::f32::consts::PI;
+use glam::{Vec2, Vec3};
+
+/// A14: the volumetric texture of one tree of `species`, grown from its own
+/// stream `srandom(seed, streams::volume(k))` (k its place in the preset list)
+/// at the origin and filtered into `n³` voxels over its bounds (square in x, z;
+/// from the ground to its top).
+pub fn species_volume(species: &str, s: &Settings, n: u32) -> Result<VolumeTexture, Error> {
+    let sp = Species::preset(species)?;
+    let mut b = Builder::new(s.seed, 1.0);
+    let (bark, leaf) = b.surfaces_for(&sp);
+    let k = PRESETS.iter().position(|(p, _)| *p == species).unwrap_or(0) as u64;
+    let mut rng = Pcg32::new(s.seed, streams::volume(k));
+    let tree = weber_penn::grow(&sp, s.detail, &mut rng, Vec3::ZERO, 0.0)?;
+    weber_penn::mesh_tree(&tree, &s.detail, &mut b.mesh, bark, leaf);
+    let (lo, hi) = tree.stats().bounds;
+    let half = lo.x.abs().max(hi.x.abs()).max(lo.z.abs()).max(hi.z.abs());
+    let scene = b.finish(
+        species,
+        Camera {
+            eye: Vec3::Z,
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fovy_deg: 45.0,
+            near: 0.1,
+            far: 10.0,
+        },
+        daylight(s),
+        Vec3::ZERO,
+    );
+    let mut v = filter_volume(
+        &scene,
+        0,
+        Vec3::new(-half, 0.0, -half),
+        Vec3::new(half, hi.y, half),
+        n,
+    )?;
+    v.species = species.to_string();
+    Ok(v)
+}
+
+/// The hills of `forest`: a sum of sines, metres.
+pub fn forest_height(x: f32, z: f32) -> f32 {
+    12.0 * math::sin(x / 37.0) * math::cos(z / 29.0)
+        + 6.0 * math::sin((x + z) / 17.0)
+        + 3.0 * math::cos((x - 2.0 * z) / 11.0)
+}
+
+/// `forest` (Fig. 12): far trees of three species (quaking aspen, Lombardy
+/// poplar, small pine) as volumetric textures in texcells on hills: a
+/// jittered grid, 13 m apart, in front of the camera; each box scaled
+/// 0.8–1.2, turned, and sheared to the slope under it.
+pub fn forest(s: &Settings) -> Result<VolumeScene, Error> {
+    let n = s.volume_resolution;
+    let species = ["quaking-aspen", "lombardy-poplar", "small-pine"];
+    let volumes = species
+        .iter()
+        .map(|sp| species_volume(sp, s, n))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut b = Builder::new(s.seed, 1.0);
+    b.mesh = Mesh::default();
+    terrain_mesh(&mut b.mesh, 260.0, 64, &forest_height, 0);
+    let mut cells = Vec::new();
+    let cols = 25u32;
+    for i in 0..s.trees {
+        // Tree i's spot and look come from its own stream.
+        let mut rng = Pcg32::new(s.seed, streams::tree(i as u64));
+        let (row, col) = ((i / cols) as f32, (i % cols) as f32);
+        let x = (col - (cols - 1) as f32 * 0.5) * 13.0 + rng.range(-4.0, 4.0);
+        let z = -40.0 - row * 13.0 + rng.range(-4.0, 4.0);
+        let pick = rng.next_f32();
+        let v = if pick < 0.45 {
+            0
+        } else if pick < 0.7 {
+            1
+        } else {
+            2
+        };
+        let scale = rng.range(0.8, 1.2);
+        let yaw = rng.range(0.0, 2.0 * PI);
+        let e = 0.5;
+        let slope = Vec2::new(
+            (forest_height(x + e, z) - forest_height(x - e, z)) / (2.0 * e),
+            (forest_height(x, z + e) - forest_height(x, z - e)) / (2.0 * e),
+        );
+        let base = Vec3::new(x, forest_height(x, z), z);
+        cells.push(Texcell::new(v, base, volumes[v].size * scale, yaw, slope));
+    }
+    let camera = s.camera.unwrap_or(Camera {
+        eye: Vec3::new(0.0, 45.0, 60.0),
+        target: Vec3::new(0.0, 0.0, -130.0),
+        up: Vec3::Y,
+        fovy_deg: 45.0,
+        near: 0.5,
+        far: 1000.0,
+    });
+    let polygons = b.finish("forest", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
+    Ok(VolumeScene {
+        polygons,
+        volumes,
+        cells,
+    })
+}
+
+/// A uniform test volume: density `d` everywhere, normal spread 1, `albedo`.
+pub fn uniform_volume(n: u32, d: f32, albedo: Vec3, size: Vec3) -> VolumeTexture {
+    let mut levels = Vec::new();
+    let mut m = n;
+    loop {
+        levels.push(VolumeLevel { n: m, voxels: alloc::vec![VolumeVoxel { density: d, normal: Vec3::ZERO, albedo }; (m * m * m) as usize] });
+        if m == 1 {
+            break;
+        }
+        m /= 2;
+    }
+    VolumeTexture {
+        levels,
+        size,
+        species: String::from("uniform"),
+    }
+}
+
+/// `overlap`: two interpenetrating boxes (a red and a blue uniform volume,
+/// 4 m cubes overlapping by 2 m along x) on flat ground, for the V1 tests.
+pub fn overlap(s: &Settings) -> Result<VolumeScene, Error> {
+    let size = Vec3::splat(4.0);
+    let volumes = alloc::vec![
+        uniform_volume(16, 1.0, Vec3::new(0.9, 0.2, 0.2), size),
+        uniform_volume(16, 1.0, Vec3::new(0.2, 0.3, 0.9), size),
+    ];
+    let mut b = Builder::new(s.seed, 1.0);
+    b.mesh = Mesh::default();
+    terrain_mesh(&mut b.mesh, 20.0, 4, &|_, _| 0.0, 0);
+    let cells = alloc::vec![
+        Texcell::new(0, Vec3::new(-1.0, 0.0, 0.0), size, 0.0, Vec2::ZERO),
+        Texcell::new(1, Vec3::new(1.0, 0.0, 0.0), size, 0.0, Vec2::ZERO),
+    ];
+    let camera = s.camera.unwrap_or(Camera {
+        eye: Vec3::new(0.0, 2.0, 14.0),
+        target: Vec3::new(0.0, 2.0, 0.0),
+        up: Vec3::Y,
+        fovy_deg: 35.0,
+        near: 0.1,
+        far: 100.0,
+    });
+    let polygons = b.finish("overlap", camera, daylight(s), Vec3::new(0.62, 0.75, 0.9));
+    Ok(VolumeScene {
+        polygons,
+        volumes,
+        cells,
+    })
+}
+
+/// The terrain of `volume-check`: a plane, `∂h/∂x`, `∂h/∂z` (rising to +x and
+/// away from the eye, toward −z).
+pub const VOLUME_CHECK_SLOPE: Vec2 = Vec2::new(0.12, -0.06);
+
+/// The height of `volume-check`'s terrain plane, metres.
+pub fn volume_check_height(x: f32, z: f32) -> f32 {
+    VOLUME_CHECK_SLOPE.x * x + VOLUME_CHECK_SLOPE.y * z
+}
+
+/// Voxels per edge of `volume-check`'s volumes (five levels: 16³ … 1).
+pub const VOLUME_CHECK_RESOLUTION: u32 = 16;
+
+/// The procedural voxel of `volume-check` at reference point `q` (a voxel's
+/// centre), with `p = 2q − 1` and `r² = p.x² + p.y² + wz·p.z²` (`wz` = 1: a
+/// round crown; 0: a hedge, the same cross-section all along w): empty where
+/// `r² ≥ 1`; elsewhere density `peak × (1 − r²)`, normal
+/// `(p.x, |p.y|, wz·p.z)` (pointing out of the crown, turned to the upper
+/// hemisphere, its length `r`: spread 1 in the middle, aligned at the rim),
+/// albedo `tint × (½ + ½ q.y)` (brighter toward the top).
+pub fn volume_check_voxel(q: Vec3, peak: f32, tint: Vec3, wz: f32) -> VolumeVoxel {
+    let p = q * 2.0 - Vec3::ONE;
+    let r2 = p.x * p.x + p.y * p.y + wz * p.z * p.z;
+    if r2 >= 1.0 {
+        return VolumeVoxel::default();
+    }
+    VolumeVoxel {
+        density: peak * (1.0 - r2),
+        normal: Vec3::new(p.x, math::abs(p.y), wz * p.z),
+        albedo: tint * (0.5 + 0.5 * q.y),
+    }
+}
+
+/// A14's multiscale rule applied to a finest level made by hand: level k+1
+/// from level k by 2×2×2 children, areas (density × voxel volume, the voxel
+/// being `size / n`) adding up, normals and albedo merging area-weighted;
+/// down to one voxel. The same sums, in the same order, as
+/// `section3::filter_volume` makes from its filtered areas.
+pub fn volume_levels(level0: VolumeLevel, size: Vec3) -> Vec<VolumeLevel> {
+    let n = level0.n;
+    let cell_volume = (size.x / n as f32) * (size.y / n as f32) * (size.z / n as f32);
+    // (area, area × normal, area × albedo) per voxel.
+    let mut cur: Vec<(f32, Vec3, Vec3)> = level0
+        .voxels
+        .iter()
+        .map(|v| {
+            let area = v.density * cell_volume;
+            (area, v.normal * area, v.albedo * area)
+        })
+        .collect();
+    let mut levels = alloc::vec![level0];
+    let mut cn = n;
+    let mut vol = cell_volume;
+    while cn > 1 {
+        let nn = cn / 2;
+        let mut next = alloc::vec![(0.0f32, Vec3::ZERO, Vec3::ZERO); (nn * nn * nn) as usize];
+        for z in 0..cn {
+            for y in 0..cn {
+                for x in 0..cn {
+                    let a = cur[((z * cn + y) * cn + x) as usize];
+                    let b = &mut next[(((z / 2) * nn + y / 2) * nn + x / 2) as usize];
+                    b.0 += a.0;
+                    b.1 += a.1;
+                    b.2 += a.2;
+                }
+            }
+        }
+        vol *= 8.0;
+        levels.push(VolumeLevel {
+            n: nn,
+            voxels: next
+                .iter()
+                .map(|&(area, normal, albedo)| {
+                    if area > 0.0 {
+                        VolumeVoxel {
+                            density: area / vol,
+                            normal: normal / area,
+                            albedo: albedo / area,
+                        }
+                    } else {
+                        VolumeVoxel::default()
+                    }
+                })
+                .collect(),
+        });
+        cur = next;
+        cn = nn;
+    }
+    levels
+}
+
+/// `volume-check`'s volume: [`volume_check_voxel`] at every voxel centre
+/// `(i + ½)/n` of an `n³` level 0, coarser levels by [`volume_levels`].
+pub fn volume_check_volume(n: u32, peak: f32, tint: Vec3, wz: f32, size: Vec3) -> VolumeTexture {
+    let mut voxels = Vec::with_capacity((n * n * n) as usize);
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let q = (Vec3::new(x as f32, y as f32, z as f32) + Vec3::splat(0.5)) / n as f32;
+                voxels.push(volume_check_voxel(q, peak, tint, wz));
+            }
+        }
+    }
+    VolumeTexture {
+        levels: volume_levels(VolumeLevel { n, voxels }, size),
+        size,
+        species: String::from("volume-check"),
+    }
+}
+
+/// Peak density of `volume-check`'s two coincident crowns (m²/m³): dense
+/// enough that a ray through their middle ends by `TERMINATION`.
+pub const VOLUME_CHECK_DENSE: f32 = 12.0;
+/// Peak density of `volume-check`'s hedge (m²/m³).
+pub const VOLUME_CHECK_HEDGE: f32 = 5.0;
+/// Tints of `volume-check`'s volumes: the red crown, the green crown, the hedge.
+pub const VOLUME_CHECK_TINTS: [Vec3; 3] = [
+    Vec3::new(0.85, 0.15, 0.1),
+    Vec3::new(0.15, 0.8, 0.1),
+    Vec3::new(0.45, 0.35, 0.7),
+];
+
+/// `volume-check`: what `overlap` leaves out, on a sloped plane (every box
+/// sheared to it, [`VOLUME_CHECK_SLOPE`]). Cells 0 and 1 have the very same
+/// box (4 m, turned 0.3 rad) holding a red and a green dense crown
+/// ([`volume_check_volume`]): their samples tie in `t` and A15's tie rule
+/// (lower box index first) decides the colour; the middle of the pair ends
+/// by termination. Cell 2 is a hedge (`wz` = 0) 0.8 m wide, 4 m tall and 56 m deep
+/// (its finest voxel 5 cm, the narrow side over 16) seen along its length,
+/// from 14 m to 70 m away, so the level chosen from the footprint goes from
+/// 0 near the eye to 3 at its far end. The volumes are 16³ whatever
+/// `volume-resolution` says.
+pub fn volume_check(s: &Settings) -> Result<VolumeScene, Error> {
+    let n = VOLUME_CHECK_RESOLUTION;
+    let crown = Vec3::splat(4.0);
+    let hedge = Vec3::new(0.8, 4.0, 56.0);
+    let [red, green, purple] = VOLUME_CHECK_TINTS;
+    let volumes = alloc::vec![
+        volume_check_volume(n, VOLUME_CHECK_DENSE, red, 1.0, crown),
+        volume_check_volume(n, VOLUME_CHECK_DENSE, green, 1.0, crown),
+        volume_check_volume(n, VOLUME_CHECK_HEDGE, purple, 0.0, hedge),
+    ];
+    let mut b = Builder::new(s.seed, 1.0);
+    b.mesh = Mesh::default();
+    terrain_mesh(&mut b.mesh, 100.0, 8, &volume_check_height, 0);
+    let on_ground = |x: f32, z: f32| Vec3::new(x, volume_check_height(x, z), z);
+    let cells = alloc::vec![
+        Texcell::new(0, on_ground(-2.5, 2.0), crown, 0.3, VOLUME_CHECK_SLOPE),
+        Texcell::new(1, on_ground(-2.5, 2.0), crown, 0.3, VOLUME_CHECK_SLOPE),
+        Texcell::new(2, on_ground(3.0, -28.0), hedge, 0.0, VOLUME_CHECK_SLOPE),
+    ];
+    let camera = s.camera.unwrap_or(Camera {
+        eye: Vec3::new(0.0, 4.0, 14.0),
+        target: Vec3::new(0.5, 1.5, -20.0),
+        up: Vec3::Y,
+        fovy_deg: 40.0,
+        near: 0.1,
+        far: 300.0,
+    });
+    let polygons = b.finish(
+        "volume-check",
+        camera,
+        daylight(s),
+        Vec3::new(0.62, 0.75, 0.9),
+    );
+    Ok(VolumeScene {
+        polygons,
+        volumes,
+        cells,
+    })
+}
