@@ -22,13 +22,37 @@ use crate::lighting::Terms;
 use crate::math;
 use crate::media::{v1_composite_each, v1_sort, Sample};
 use crate::scene::{Camera, Scene};
-pub use crate::scenes::Technique;
 use crate::section1::{self, shadow_test, Workspace};
 use crate::section2::{MarchSettings, TexelScene};
 use crate::section3::{self, VolumeScene, VolumeSettings, LIGHT_LEVEL};
 use crate::weber_penn::TreeClass;
 use alloc::vec::Vec;
 use glam::Vec3;
+
+/// The technique a tree or a built-in scene is drawn with (§4 chooses per tree).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Technique {
+    /// §1: polygons, z-buffer shadows through ID colours.
+    Polygons,
+    /// §2: texels and polygons, ray traced with volume rendering.
+    Texels,
+    /// §3: volumetric textures in texcells over a terrain, V1 compositing.
+    Volumes,
+    /// All three at once, each tree classified (§4).
+    Landscape,
+}
+
+impl Technique {
+    /// Its name in manifests.
+    pub fn name(self) -> &'static str {
+        match self {
+            Technique::Polygons => "polygons",
+            Technique::Texels => "texels",
+            Technique::Volumes => "volumes",
+            Technique::Landscape => "landscape",
+        }
+    }
+}
 
 /// Default `far-fraction`: a tree under a fifth of the image height is far.
 pub const DEFAULT_FAR_FRACTION: f32 = 0.2;

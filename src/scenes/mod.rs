@@ -304,30 +304,7 @@ pub fn build_landscape(
     }
 }
 
-/// The technique a built-in scene is drawn with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Technique {
-    /// §1: polygons, z-buffer shadows through ID colours.
-    Polygons,
-    /// §2: texels and polygons, ray traced with volume rendering.
-    Texels,
-    /// §3: volumetric textures in texcells over a terrain, V1 compositing.
-    Volumes,
-    /// All three at once, each tree classified (§4).
-    Landscape,
-}
-
-impl Technique {
-    /// Its name in manifests.
-    pub fn name(self) -> &'static str {
-        match self {
-            Technique::Polygons => "polygons",
-            Technique::Texels => "texels",
-            Technique::Volumes => "volumes",
-            Technique::Landscape => "landscape",
-        }
-    }
-}
+pub use crate::landscape::Technique;
 
 /// Refuse, before growing anything, a planting whose triangles could exceed
 /// IDcolor capacity (`2^24 − 1`): `count` trees of `species`, each at most
