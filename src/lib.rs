@@ -50,6 +50,7 @@ pub mod needles;
 #[cfg(feature = "std")]
 pub mod output;
 pub mod raycast;
+pub mod render;
 pub mod rng;
 pub mod scene;
 #[cfg(feature = "std")]

@@ -27,9 +27,9 @@ fn a_file_renders_to_the_built_in_digests() {
     s.apply("sz-size", "128").unwrap();
     let (name, from_file) = parse("t.json", &show("broadleaf", &s)).unwrap();
     let d = |s: &sylva::settings::Settings| -> Vec<u64> {
-        let scene = scenes::build(&name, s).unwrap();
-        sylva::stages::render_section1(&scene, s, &mut |_| {})
+        sylva::render::render(&name, s, &mut |_| {})
             .unwrap()
+            .stages
             .iter()
             .map(|x| x.digest())
             .collect()
@@ -252,23 +252,13 @@ fn mutated_scene_files_render_or_fail_cleanly() {
                 trees: s.trees.min(2),
                 ..s
             };
-            use sylva::scenes::Technique;
-            let result: Result<(), sylva::Error> = match scenes::technique(&scene).unwrap() {
-                Technique::Polygons => scenes::build(&scene, &s).and_then(|sc| {
-                    if heavy {
-                        sc.validate()
-                    } else {
-                        sylva::stages::render_section1(&sc, &s, &mut |_| {}).map(|_| ())
-                    }
-                }),
-                Technique::Texels => scenes::build_texels(&scene, &s).and_then(|sc| {
-                    sylva::stages::render_section2(&sc, &s, &mut |_| {}).map(|_| ())
-                }),
-                Technique::Volumes => scenes::build_volumes(&scene, &s).and_then(|sc| {
-                    sylva::stages::render_section3(&sc, &s, &mut |_| {}).map(|_| ())
-                }),
-                Technique::Landscape => scenes::landscape(&s).and_then(|l| l.polygons.validate()),
-            };
+            use sylva::render::BuiltScene;
+            let result: Result<(), sylva::Error> =
+                BuiltScene::build(&scene, &s).and_then(|b| match &b {
+                    BuiltScene::Polygons(sc) if heavy => sc.validate(),
+                    BuiltScene::Landscape(l) => l.polygons.validate(),
+                    _ => b.stages(&s, &mut |_| {}).map(|_| ()),
+                });
             match result {
                 Ok(()) => rendered += 1,
                 Err(e) => {

@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 use sylva::scenes;
-use sylva::stages::{render_section1, Stage, StageData, SECTION1_STAGES};
+use sylva::stages::{Stage, StageData, SECTION1_STAGES};
 
 fn summary(st: &Stage) -> String {
     let mut out = String::new();
@@ -66,51 +66,15 @@ fn snapshot_as(label: &str, name: &str, w: &str, h: &str, extra: &[(&str, &str)]
     for (k, v) in extra {
         s.apply(k, v).unwrap();
     }
-    let sampled = s.sampled().unwrap();
-    let (stages, expected): (Vec<Stage>, &[&str]) = match scenes::technique(name).unwrap() {
-        Technique::Polygons => (
-            render_section1(
-                &scenes::build(name, &sampled).unwrap(),
-                &sampled,
-                &mut |_| {},
-            )
-            .unwrap(),
-            &SECTION1_STAGES,
-        ),
-        Technique::Texels => (
-            sylva::stages::render_section2(
-                &scenes::build_texels(name, &sampled).unwrap(),
-                &sampled,
-                &mut |_| {},
-            )
-            .unwrap(),
-            if s.cylinders {
-                &sylva::stages::CYLINDER_STAGES
-            } else {
-                &sylva::stages::SECTION2_STAGES
-            },
-        ),
-        Technique::Volumes => (
-            sylva::stages::render_section3(
-                &scenes::build_volumes(name, &sampled).unwrap(),
-                &sampled,
-                &mut |_| {},
-            )
-            .unwrap(),
-            &sylva::stages::SECTION3_STAGES,
-        ),
-        Technique::Landscape => (
-            sylva::stages::render_landscape(
-                &scenes::build_landscape(name, &sampled).unwrap(),
-                &sampled,
-                &mut |_| {},
-            )
-            .unwrap(),
-            &sylva::stages::LANDSCAPE_STAGES,
-        ),
+    let r = sylva::render::render(name, &s, &mut |_| {}).unwrap();
+    let expected: &[&str] = match r.scene.technique() {
+        Technique::Polygons => &SECTION1_STAGES,
+        Technique::Texels if s.cylinders => &sylva::stages::CYLINDER_STAGES,
+        Technique::Texels => &sylva::stages::SECTION2_STAGES,
+        Technique::Volumes => &sylva::stages::SECTION3_STAGES,
+        Technique::Landscape => &sylva::stages::LANDSCAPE_STAGES,
     };
-    let stages =
-        sylva::stages::resolve_supersample(stages, s.supersample, s.width, s.height).unwrap();
+    let stages = r.stages;
     let mut expected: Vec<&str> = expected.to_vec();
     if s.supersample > 1 {
         expected.insert(expected.len() - 1, "final-samples");

@@ -6,10 +6,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 use sylva::output::{write_export_media, write_render, RunInfo};
-use sylva::scenes::Technique;
+use sylva::render::BuiltScene;
 use sylva::scenes::{self, SCENES};
 use sylva::settings::Settings;
-use sylva::stages::{render_landscape, render_section1, render_section2, render_section3, Stage};
+use sylva::stages::Stage;
 use sylva::Error;
 
 const USAGE: &str = "usage:
@@ -134,50 +134,26 @@ fn parse(args: &[String], allow_all: bool, allow_runs: bool) -> Result<Args, Usa
     Ok(parsed)
 }
 
-/// Build and render one scene by its technique, calling `progress(stage)` as
-/// each stage is done; returns the polygon part of the scene, the stages and
-/// the seconds the scene took to build.
+/// Build and render one scene through the library's render entry
+/// ([`sylva::render::render`]), calling `progress(stage)` as each stage is
+/// done; returns the built scene, the stages and the seconds the scene took
+/// to build.
 pub(crate) fn render_scene(
     name: &str,
     settings: &Settings,
     progress: &mut dyn FnMut(&'static str),
-) -> Result<(sylva::scene::Scene, Vec<Stage>, usize, f64), Usage> {
+) -> Result<(BuiltScene, Vec<Stage>, usize, f64), Usage> {
     let t0 = Instant::now();
-    let n = settings.supersample;
-    let (width, height) = (settings.width, settings.height);
-    let sampled = settings.sampled()?;
-    let settings = &sampled;
-    let (scene, stages, boxes, build) = match scenes::technique(name)? {
-        Technique::Polygons => {
-            let scene = scenes::build(name, settings)?;
-            let build = t0.elapsed().as_secs_f64();
-            let stages = render_section1(&scene, settings, progress)?;
-            (scene, stages, 0, build)
+    let mut build = 0.0;
+    let r = sylva::render::render(name, settings, &mut |event| {
+        if event == sylva::render::BUILT {
+            build = t0.elapsed().as_secs_f64();
+        } else {
+            progress(event)
         }
-        Technique::Texels => {
-            let scene = scenes::build_texels(name, settings)?;
-            let build = t0.elapsed().as_secs_f64();
-            let stages = render_section2(&scene, settings, progress)?;
-            let boxes = scene.boxes.len();
-            (scene.polygons, stages, boxes, build)
-        }
-        Technique::Landscape => {
-            let l = scenes::build_landscape(name, settings)?;
-            let build = t0.elapsed().as_secs_f64();
-            let stages = render_landscape(&l, settings, progress)?;
-            let boxes = l.texels.boxes.len() + l.volumes.cells.len();
-            (l.polygons, stages, boxes, build)
-        }
-        Technique::Volumes => {
-            let scene = scenes::build_volumes(name, settings)?;
-            let build = t0.elapsed().as_secs_f64();
-            let stages = render_section3(&scene, settings, progress)?;
-            let boxes = scene.cells.len();
-            (scene.polygons, stages, boxes, build)
-        }
-    };
-    let stages = sylva::stages::resolve_supersample(stages, n, width, height)?;
-    Ok((scene, stages, boxes, build))
+    })?;
+    let boxes = r.scene.media_boxes();
+    Ok((r.scene, r.stages, boxes, build))
 }
 
 fn render(args: &[String]) -> Result<(), Usage> {
@@ -198,13 +174,14 @@ fn render(args: &[String]) -> Result<(), Usage> {
         if let Some(first) = seconds.first_mut() {
             *first = (*first - build).max(0.0);
         }
+        let scene = scene.polygons();
         eprintln!(
             "sylva: {name}: {} triangles, {boxes} texel boxes (scene built in {build:.3} s)",
             scene.mesh.triangles.len()
         );
         let entries = settings.entries();
         let info = RunInfo {
-            scene: &scene,
+            scene,
             settings: &entries,
             seconds: &seconds,
             texel_boxes: boxes,
@@ -219,22 +196,9 @@ fn export(args: &[String]) -> Result<(), Usage> {
     let a = parse(args, false, false)?;
     for name in &a.scenes {
         let settings = a.settings(name)?;
-        let (scene, texels, volumes) = match scenes::technique(name)? {
-            Technique::Polygons => (scenes::build(name, &settings)?, None, None),
-            Technique::Texels => {
-                let t = scenes::build_texels(name, &settings)?;
-                (t.polygons.clone(), Some(t), None)
-            }
-            Technique::Volumes => {
-                let v = scenes::build_volumes(name, &settings)?;
-                (v.polygons.clone(), None, Some(v))
-            }
-            Technique::Landscape => {
-                let l = scenes::build_landscape(name, &settings)?;
-                (l.polygons, Some(l.texels), Some(l.volumes))
-            }
-        };
-        let dir = write_export_media(&a.out, &scene, texels.as_ref(), volumes.as_ref(), &settings)?;
+        let built = BuiltScene::build(name, &settings)?;
+        let scene = built.polygons();
+        let dir = write_export_media(&a.out, scene, built.texels(), built.volumes(), &settings)?;
         eprintln!(
             "sylva: {name}: exported {} triangles to {}",
             scene.mesh.triangles.len(),
@@ -279,7 +243,7 @@ fn bench(args: &[String]) -> Result<(), Usage> {
                     *t = (*t - built).max(0.0);
                 }
             }
-            triangles = scene.mesh.triangles.len();
+            triangles = scene.polygons().mesh.triangles.len();
             boxes = b;
             build = built;
         }

@@ -1,0 +1,156 @@
+//! The library's one render entry: a built-in scene and its settings in,
+//! every stage of its technique and what the manifest needs out,
+//! supersampling included. The command line, the tests, the snapshot tests
+//! and the examples all render through [`render`]; the dispatch from a
+//! scene to its technique exists only here (and in the scene table,
+//! [`crate::scenes::SCENE_TABLE`], that names each scene's builder).
+//!
+//! ```
+//! use sylva::{render, settings::Settings};
+//! let mut s = sylva::scenes::default_settings("broadleaf").unwrap();
+//! s.apply("width", "32").unwrap();
+//! s.apply("height", "24").unwrap();
+//! s.apply("sz-size", "64").unwrap();
+//! let r = render::render("broadleaf", &s, &mut |_| {}).unwrap();
+//! assert_eq!(r.stages.len(), 8);
+//! assert_eq!(r.stages.last().unwrap().name, "final");
+//! ```
+
+use crate::error::Error;
+use crate::landscape::{Landscape, Technique};
+use crate::scene::Scene;
+use crate::scenes;
+use crate::section2::TexelScene;
+use crate::section3::VolumeScene;
+use crate::settings::Settings;
+use crate::stages::{
+    render_landscape, render_section1, render_section2, render_section3, resolve_supersample, Stage,
+};
+use alloc::vec::Vec;
+
+/// A scene built for its technique.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BuiltScene {
+    /// §1: polygons.
+    Polygons(Scene),
+    /// §2: texel boxes and polygons.
+    Texels(TexelScene),
+    /// §3: texcells over a terrain.
+    Volumes(VolumeScene),
+    /// §4: all three, each tree classified.
+    Landscape(Landscape),
+}
+
+impl BuiltScene {
+    /// Build the built-in scene `name` with `settings` by its builder in the
+    /// scene table.
+    pub fn build(name: &str, settings: &Settings) -> Result<BuiltScene, Error> {
+        Ok(match scenes::technique(name)? {
+            Technique::Polygons => BuiltScene::Polygons(scenes::build(name, settings)?),
+            Technique::Texels => BuiltScene::Texels(scenes::build_texels(name, settings)?),
+            Technique::Volumes => BuiltScene::Volumes(scenes::build_volumes(name, settings)?),
+            Technique::Landscape => BuiltScene::Landscape(scenes::build_landscape(name, settings)?),
+        })
+    }
+
+    /// Its technique.
+    pub fn technique(&self) -> Technique {
+        match self {
+            BuiltScene::Polygons(_) => Technique::Polygons,
+            BuiltScene::Texels(_) => Technique::Texels,
+            BuiltScene::Volumes(_) => Technique::Volumes,
+            BuiltScene::Landscape(_) => Technique::Landscape,
+        }
+    }
+
+    /// The polygons (camera, sun, sky, trees) every technique has.
+    pub fn polygons(&self) -> &Scene {
+        match self {
+            BuiltScene::Polygons(s) => s,
+            BuiltScene::Texels(t) => &t.polygons,
+            BuiltScene::Volumes(v) => &v.polygons,
+            BuiltScene::Landscape(l) => &l.polygons,
+        }
+    }
+
+    /// The §2 part, if any.
+    pub fn texels(&self) -> Option<&TexelScene> {
+        match self {
+            BuiltScene::Texels(t) => Some(t),
+            BuiltScene::Landscape(l) => Some(&l.texels),
+            _ => None,
+        }
+    }
+
+    /// The §3 part, if any.
+    pub fn volumes(&self) -> Option<&VolumeScene> {
+        match self {
+            BuiltScene::Volumes(v) => Some(v),
+            BuiltScene::Landscape(l) => Some(&l.volumes),
+            _ => None,
+        }
+    }
+
+    /// Texel boxes and texcells (the manifest's `texel_boxes`).
+    pub fn media_boxes(&self) -> usize {
+        match self {
+            BuiltScene::Polygons(_) => 0,
+            BuiltScene::Texels(t) => t.boxes.len(),
+            BuiltScene::Volumes(v) => v.cells.len(),
+            BuiltScene::Landscape(l) => l.texels.boxes.len() + l.volumes.cells.len(),
+        }
+    }
+
+    /// Render every stage of its technique at `settings`' size (no
+    /// supersampling: see [`render`]), calling `progress(stage)` as each
+    /// stage is done.
+    pub fn stages(
+        &self,
+        settings: &Settings,
+        progress: &mut dyn FnMut(&'static str),
+    ) -> Result<Vec<Stage>, Error> {
+        match self {
+            BuiltScene::Polygons(s) => render_section1(s, settings, progress),
+            BuiltScene::Texels(t) => render_section2(t, settings, progress),
+            BuiltScene::Volumes(v) => render_section3(v, settings, progress),
+            BuiltScene::Landscape(l) => render_landscape(l, settings, progress),
+        }
+    }
+}
+
+/// Everything one render gives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Render {
+    /// The scene as built (at the sampled size when supersampling).
+    pub scene: BuiltScene,
+    /// Every stage; with `supersample = N > 1`, `final` is the box filter of
+    /// `final-samples` and the other stages keep the sampled size.
+    pub stages: Vec<Stage>,
+}
+
+/// The event [`render`] reports to `progress` once the scene is built,
+/// before any stage.
+pub const BUILT: &str = "scene built";
+
+/// Render the built-in scene `name` with `settings`: the scene is built at
+/// the sampled size (`supersample` × `width`, `height`), every stage of its
+/// technique rendered, and `final` box-filtered back to `width × height`
+/// (`spec/decisions.md`, supersampling). `progress` hears [`BUILT`], then
+/// each stage's name as it is done.
+pub fn render(
+    name: &str,
+    settings: &Settings,
+    progress: &mut dyn FnMut(&'static str),
+) -> Result<Render, Error> {
+    let sampled = settings.sampled()?;
+    let scene = BuiltScene::build(name, &sampled)?;
+    progress(BUILT);
+    let stages = scene.stages(&sampled, progress)?;
+    let stages = resolve_supersample(
+        stages,
+        settings.supersample,
+        settings.width,
+        settings.height,
+    )?;
+    Ok(Render { scene, stages })
+}
