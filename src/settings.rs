@@ -1,10 +1,14 @@
 //! Render settings: every knob a scene or a user may turn, with its range.
 //!
 //! Each scene has its own defaults ([`crate::scenes::default_settings`]); the
-//! command line applies `--set KEY=VALUE` on top. Every key, its type and range
-//! is listed in `spec/scene-settings.md`. A value that does not parse, is not
-//! finite, or is out of range is refused with [`Error::BadSetting`]; an
-//! unknown key with [`Error::UnknownSetting`].
+//! command line applies `--set KEY=VALUE` on top. One table, [`KNOBS`], gives
+//! every key with its kind, range, unit and meaning, and where its value
+//! lives in [`Settings`]; parsing ([`Settings::apply`]), the manifest's
+//! settings ([`Settings::entries`]), `sylva settings` and the table of
+//! `spec/scene-settings.md` all come from it. A value that does not parse, is
+//! not finite, or is out of range is refused with [`Error::BadSetting`]
+//! naming the key, the value and the range; an unknown key with
+//! [`Error::UnknownSetting`].
 
 use crate::error::Error;
 use crate::weber_penn::{Detail, MAX_LEVELS};
@@ -20,49 +24,49 @@ pub const MAX_TREES: u32 = 10_000;
 /// The settings of one render.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
-    /// Image width in pixels (`width`, 1..=16384).
+    /// Image width in pixels (`width`).
     pub width: u32,
-    /// Image height in pixels (`height`, 1..=16384).
+    /// Image height in pixels (`height`).
     pub height: u32,
-    /// Scene seed (`seed`, any u64): the only source of randomness.
+    /// Scene seed (`seed`): the only source of randomness.
     pub seed: u64,
-    /// SZ-buffer side in texels (`sz-size`, 1..=16384), A3.
+    /// SZ-buffer side in texels (`sz-size`), A3.
     pub sz_size: u32,
-    /// Sun azimuth in degrees (`sun-azimuth`, -360..=360), clockwise from +z toward +x.
+    /// Sun azimuth in degrees (`sun-azimuth`), clockwise from +z toward +x.
     pub sun_azimuth_deg: f32,
-    /// Sun elevation in degrees above the horizon (`sun-elevation`, (0, 90]).
+    /// Sun elevation in degrees above the horizon (`sun-elevation`).
     pub sun_elevation_deg: f32,
-    /// Trees in scenes that plant several (`trees`, 1..=10000).
+    /// Trees in scenes that plant several (`trees`).
     pub trees: u32,
     /// Level of detail of every tree (`leaf-density`, `stem-levels`, `stem-sides`, `stem-segments`).
     pub detail: Detail,
-    /// §2: γ, optical depth per unit density per metre (`gamma`, [0, 10000]).
+    /// §2: γ, optical depth per unit density per metre (`gamma`).
     pub gamma: f32,
-    /// §2: eye-ray step as a fraction of a box's smallest world voxel edge (`step`, (0, 16]).
+    /// §2: eye-ray step as a fraction of a box's smallest world voxel edge (`step`).
     pub step: f32,
-    /// §2: shadow-ray step, the same fraction (`shadow-step`, (0, 16]).
+    /// §2: shadow-ray step, the same fraction (`shadow-step`).
     pub shadow_step: f32,
-    /// §2: voxels per texel edge (`texel-resolution`, 1..=128).
+    /// §2: voxels per texel edge (`texel-resolution`).
     pub texel_resolution: u32,
-    /// §2: needles per bundle (`needles`, 0..=1000).
+    /// §2: needles per bundle (`needles`).
     pub needles: u32,
-    /// §2: accelerate rays with the BSP (`bsp`, `on` or `off`).
+    /// §2: accelerate rays with the BSP (`bsp`).
     pub bsp: bool,
-    /// §3: finest volume voxels per edge (`volume-resolution`, a power of two in 2..=256).
+    /// §3: finest volume voxels per edge (`volume-resolution`).
     pub volume_resolution: u32,
-    /// §3: added to the level chosen from the footprint (`level-bias`, [-8, 8]).
+    /// §3: added to the level chosen from the footprint (`level-bias`).
     pub level_bias: f32,
-    /// §3: light-cache points per box edge (`light-grid`, 1..=32).
+    /// §3: light-cache points per box edge (`light-grid`).
     pub light_grid: u32,
-    /// §4: a tree covering less than this fraction of the image height is far (`far-fraction`, (0, 1]).
+    /// §4: a tree covering less than this fraction of the image height is far (`far-fraction`).
     pub far_fraction: f32,
-    /// §1: how the shadow mask is made (`shadow-mode`: `sz`, `pcf` or `exact`; `pcf-kernel` odd 1..=15).
+    /// §1: how the shadow mask is made (`shadow-mode`, `pcf-kernel`).
     pub shadow_mode: crate::section1::ShadowMode,
     /// A camera replacing the scene's own (scene files' `camera`); `None` keeps the scene's.
     pub camera: Option<crate::scene::Camera>,
-    /// Refuse a render whose estimated memory is above this (`memory-limit-mib`, 16..=1048576).
+    /// Refuse a render whose estimated memory is above this (`memory-limit-mib`).
     pub memory_limit_mib: u32,
-    /// Samples per pixel edge (`supersample`, 1..=16): the scene is rendered
+    /// Samples per pixel edge (`supersample`): the scene is rendered
     /// at `supersample` times the width and height and `final` is their box
     /// filter (`spec/tradeoffs.md`).
     pub supersample: u32,
@@ -70,40 +74,9 @@ pub struct Settings {
     /// the paper) or as the needles they were made from, ray traced as
     /// explicit cylinders (`cylinders`, [`crate::needles`]).
     pub cylinders: bool,
-    /// `far-tree`: metres from the eye to the tree (`distance`, [1, 5000]).
+    /// `far-tree`: metres from the eye to the tree (`distance`).
     pub distance: f32,
 }
-
-/// Every settable key, in the order `spec/` lists them.
-pub const KEYS: [&str; 27] = [
-    "width",
-    "height",
-    "seed",
-    "sz-size",
-    "sun-azimuth",
-    "sun-elevation",
-    "trees",
-    "leaf-density",
-    "stem-levels",
-    "stem-sides",
-    "stem-segments",
-    "gamma",
-    "step",
-    "shadow-step",
-    "texel-resolution",
-    "needles",
-    "bsp",
-    "volume-resolution",
-    "level-bias",
-    "light-grid",
-    "far-fraction",
-    "shadow-mode",
-    "pcf-kernel",
-    "memory-limit-mib",
-    "supersample",
-    "conifer-mode",
-    "distance",
-];
 
 impl Default for Settings {
     fn default() -> Self {
@@ -136,6 +109,404 @@ impl Default for Settings {
     }
 }
 
+/// The kernel side `shadow-mode=pcf` takes when no `pcf-kernel` was set.
+pub const DEFAULT_PCF_KERNEL: u32 = 3;
+
+/// A whole-number knob's rule beyond its range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// Any value in the range.
+    Any,
+    /// A power of two.
+    PowerOfTwo,
+    /// An odd number.
+    Odd,
+}
+
+/// What values a knob takes, and where it reads and writes them in
+/// [`Settings`].
+#[derive(Clone, Copy)]
+pub enum Kind {
+    /// A whole number in `lo..=hi` obeying `rule` (surrounding spaces ignored).
+    Int {
+        /// Smallest value.
+        lo: u32,
+        /// Largest value.
+        hi: u32,
+        /// What else the value must be.
+        rule: Rule,
+        /// Its value in the settings.
+        get: fn(&Settings) -> u32,
+        /// Store a checked value.
+        set: fn(&mut Settings, u32),
+    },
+    /// Any whole number in `0..=2^64-1`.
+    Seed {
+        /// Its value in the settings.
+        get: fn(&Settings) -> u64,
+        /// Store a value.
+        set: fn(&mut Settings, u64),
+    },
+    /// A finite number in `lo..=hi`, or `(lo, hi]` when `open_lo`.
+    Real {
+        /// Lower bound.
+        lo: f32,
+        /// Upper bound (included).
+        hi: f32,
+        /// True when `lo` itself is refused.
+        open_lo: bool,
+        /// Why the range is what it is, added to the refusal ("" for nothing).
+        why: &'static str,
+        /// Its value in the settings.
+        get: fn(&Settings) -> f32,
+        /// Store a checked value.
+        set: fn(&mut Settings, f32),
+    },
+    /// One whole number per stem level, comma-separated, each in `lo..=hi`.
+    Levels {
+        /// Smallest value.
+        lo: u32,
+        /// Largest value.
+        hi: u32,
+        /// Its values in the settings.
+        get: fn(&Settings) -> [u32; MAX_LEVELS],
+        /// Store checked values.
+        set: fn(&mut Settings, [u32; MAX_LEVELS]),
+    },
+    /// One of a few words.
+    Choice {
+        /// The words, in the order `get` and `set` number them.
+        words: &'static [&'static str],
+        /// The index of its word in the settings.
+        get: fn(&Settings) -> usize,
+        /// Store the word at this index.
+        set: fn(&mut Settings, usize),
+    },
+}
+
+/// One setting ("knob"): its key, the values it takes, their unit and what
+/// it does. [`KNOBS`] holds every one; parsing ([`Settings::apply`]), the
+/// manifest's settings ([`Settings::entries`]) and the listing (`sylva
+/// settings`, the table of `spec/scene-settings.md`) all come from it.
+#[derive(Clone, Copy)]
+pub struct Knob {
+    /// The key, as in `--set KEY=VALUE` and in scene files.
+    pub key: &'static str,
+    /// Its values and where they live.
+    pub kind: Kind,
+    /// The unit of its value ("" for none); refusals name it after the range.
+    pub unit: &'static str,
+    /// What it does (Markdown).
+    pub doc: &'static str,
+}
+
+/// A whole number in `lo..=hi`.
+const fn int(lo: u32, hi: u32, get: fn(&Settings) -> u32, set: fn(&mut Settings, u32)) -> Kind {
+    Kind::Int {
+        lo,
+        hi,
+        rule: Rule::Any,
+        get,
+        set,
+    }
+}
+
+/// A finite number in `lo..=hi`.
+const fn real_in(lo: f32, hi: f32, get: fn(&Settings) -> f32, set: fn(&mut Settings, f32)) -> Kind {
+    Kind::Real {
+        lo,
+        hi,
+        open_lo: false,
+        why: "",
+        get,
+        set,
+    }
+}
+
+/// A finite number in `(lo, hi]`.
+const fn real_above(
+    lo: f32,
+    hi: f32,
+    get: fn(&Settings) -> f32,
+    set: fn(&mut Settings, f32),
+) -> Kind {
+    Kind::Real {
+        lo,
+        hi,
+        open_lo: true,
+        why: "",
+        get,
+        set,
+    }
+}
+
+use crate::section1::ShadowMode;
+
+/// Every knob, in the order the manifest and `spec/scene-settings.md` list them.
+pub const KNOBS: &[Knob] = &[
+    Knob {
+        key: "width",
+        kind: int(1, MAX_SIDE, |s| s.width, |s, v| s.width = v),
+        unit: "pixels",
+        doc: "image width",
+    },
+    Knob {
+        key: "height",
+        kind: int(1, MAX_SIDE, |s| s.height, |s, v| s.height = v),
+        unit: "pixels",
+        doc: "image height",
+    },
+    Knob {
+        key: "seed",
+        kind: Kind::Seed {
+            get: |s| s.seed,
+            set: |s, v| s.seed = v,
+        },
+        unit: "",
+        doc: "scene seed, the only source of randomness (`spec/determinism.md`)",
+    },
+    Knob {
+        key: "sz-size",
+        kind: int(1, MAX_SIDE, |s| s.sz_size, |s, v| s.sz_size = v),
+        unit: "texels",
+        doc: "§1: SZ-buffer side (A3)",
+    },
+    Knob {
+        key: "sun-azimuth",
+        kind: real_in(
+            -360.0,
+            360.0,
+            |s| s.sun_azimuth_deg,
+            |s, v| s.sun_azimuth_deg = v,
+        ),
+        unit: "degrees",
+        doc: "sun azimuth, clockwise from `+z` toward `+x`",
+    },
+    Knob {
+        key: "sun-elevation",
+        kind: Kind::Real {
+            lo: 0.0,
+            hi: 90.0,
+            open_lo: true,
+            why: "a sun at or below the horizon lights nothing",
+            get: |s| s.sun_elevation_deg,
+            set: |s, v| s.sun_elevation_deg = v,
+        },
+        unit: "degrees",
+        doc: "sun elevation above the ground plane; a sun at or below the horizon is refused \
+            (§1's ground would be all in shadow, and the light's basis is meant for a sun \
+            above the scene)",
+    },
+    Knob {
+        key: "trees",
+        kind: int(1, MAX_TREES, |s| s.trees, |s, v| s.trees = v),
+        unit: "trees",
+        doc: "trees in the scenes that plant several (`poplars-sunset`, `broadleaf-1m`, \
+            `pine`, `forest`)",
+    },
+    Knob {
+        key: "leaf-density",
+        kind: real_in(
+            0.0,
+            8.0,
+            |s| s.detail.leaf_density,
+            |s, v| s.detail.leaf_density = v,
+        ),
+        unit: "",
+        doc: "multiplies every leaf count; 0 makes no leaves",
+    },
+    Knob {
+        key: "stem-levels",
+        kind: int(
+            1,
+            MAX_LEVELS as u32,
+            |s| s.detail.stem_levels,
+            |s, v| s.detail.stem_levels = v,
+        ),
+        unit: "levels",
+        doc: "stem levels grown; leaves only when a species' last level is grown",
+    },
+    Knob {
+        key: "stem-sides",
+        kind: Kind::Levels {
+            lo: 3,
+            hi: 64,
+            get: |s| s.detail.sides,
+            set: |s, v| s.detail.sides = v,
+        },
+        unit: "sides",
+        doc: "cylinder sides per stem level",
+    },
+    Knob {
+        key: "stem-segments",
+        kind: Kind::Levels {
+            lo: 0,
+            hi: 64,
+            get: |s| s.detail.segments,
+            set: |s, v| s.detail.segments = v,
+        },
+        unit: "segments",
+        doc: "segments per stem level; 0 keeps the species' `curve_res`",
+    },
+    Knob {
+        key: "gamma",
+        kind: real_in(0.0, 10_000.0, |s| s.gamma, |s, v| s.gamma = v),
+        unit: "per metre",
+        doc: "§2: γ (= r), optical depth per unit density per metre (A7)",
+    },
+    Knob {
+        key: "step",
+        kind: real_above(0.0, 16.0, |s| s.step, |s, v| s.step = v),
+        unit: "voxel edges",
+        doc: "§2: eye-ray step Δs in smallest voxel edges (A11); also §3's step, in the same unit",
+    },
+    Knob {
+        key: "shadow-step",
+        kind: real_above(0.0, 16.0, |s| s.shadow_step, |s, v| s.shadow_step = v),
+        unit: "voxel edges",
+        doc: "§2: shadow-ray step in the same unit",
+    },
+    Knob {
+        key: "texel-resolution",
+        kind: int(
+            1,
+            128,
+            |s| s.texel_resolution,
+            |s, v| s.texel_resolution = v,
+        ),
+        unit: "voxels",
+        doc: "§2: voxels per texel edge",
+    },
+    Knob {
+        key: "needles",
+        kind: int(0, 1000, |s| s.needles, |s, v| s.needles = v),
+        unit: "needles",
+        doc: "§2: needles per bundle",
+    },
+    Knob {
+        key: "bsp",
+        kind: Kind::Choice {
+            words: &["on", "off"],
+            get: |s| if s.bsp { 0 } else { 1 },
+            set: |s, i| s.bsp = i == 0,
+        },
+        unit: "",
+        doc: "§2: accelerate rays with the BSP (R1); the image is the same either way",
+    },
+    Knob {
+        key: "volume-resolution",
+        kind: Kind::Int {
+            lo: 2,
+            hi: 256,
+            rule: Rule::PowerOfTwo,
+            get: |s| s.volume_resolution,
+            set: |s, v| s.volume_resolution = v,
+        },
+        unit: "voxels",
+        doc: "§3: finest voxels per volume edge (A14)",
+    },
+    Knob {
+        key: "level-bias",
+        kind: real_in(-8.0, 8.0, |s| s.level_bias, |s, v| s.level_bias = v),
+        unit: "levels",
+        doc: "§3: added to the level chosen from the footprint",
+    },
+    Knob {
+        key: "light-grid",
+        kind: int(1, 32, |s| s.light_grid, |s, v| s.light_grid = v),
+        unit: "points",
+        doc: "§3: light-cache points per texcell edge (A14)",
+    },
+    Knob {
+        key: "far-fraction",
+        kind: real_above(0.0, 1.0, |s| s.far_fraction, |s, v| s.far_fraction = v),
+        unit: "",
+        doc: "§4: a tree covering less of the image height than this is far (§3)",
+    },
+    Knob {
+        key: "shadow-mode",
+        kind: Kind::Choice {
+            words: &["sz", "pcf", "exact"],
+            get: |s| match s.shadow_mode {
+                ShadowMode::Sz => 0,
+                ShadowMode::Pcf(_) => 1,
+                ShadowMode::Exact => 2,
+            },
+            set: |s, i| {
+                s.shadow_mode = match (i, s.shadow_mode) {
+                    (0, _) => ShadowMode::Sz,
+                    (1, ShadowMode::Pcf(k)) => ShadowMode::Pcf(k),
+                    (1, _) => ShadowMode::Pcf(DEFAULT_PCF_KERNEL),
+                    _ => ShadowMode::Exact,
+                }
+            },
+        },
+        unit: "",
+        doc: "§1: the paper's SZ test, percentage-closer filtering, or the exact ray-cast \
+            ground truth (`spec/tradeoffs.md`); `pcf` keeps the kernel `pcf-kernel` set, or \
+            takes 3",
+    },
+    Knob {
+        key: "pcf-kernel",
+        kind: Kind::Int {
+            lo: 1,
+            hi: 15,
+            rule: Rule::Odd,
+            get: |s| match s.shadow_mode {
+                ShadowMode::Pcf(k) => k,
+                _ => 1,
+            },
+            set: |s, k| s.shadow_mode = ShadowMode::Pcf(k),
+        },
+        unit: "texels",
+        doc: "§1: PCF kernel side; setting it selects `shadow-mode=pcf`; 1 (a single texel) \
+            when the mode is not `pcf`",
+    },
+    Knob {
+        key: "memory-limit-mib",
+        kind: int(
+            16,
+            1 << 20,
+            |s| s.memory_limit_mib,
+            |s, v| s.memory_limit_mib = v,
+        ),
+        unit: "MiB",
+        doc: "refuse a render whose estimated memory is above this (`spec/scene-format.md`)",
+    },
+    Knob {
+        key: "supersample",
+        kind: int(1, 16, |s| s.supersample, |s, v| s.supersample = v),
+        unit: "samples",
+        doc: "samples per pixel edge: render at N× the size, box-filter `final` \
+            (`spec/decisions.md`, \"Supersampling\"); `width` and `height` times it must \
+            stay within 16384",
+    },
+    Knob {
+        key: "conifer-mode",
+        kind: Kind::Choice {
+            words: &["texels", "cylinders"],
+            get: |s| s.cylinders as usize,
+            set: |s, i| s.cylinders = i == 1,
+        },
+        unit: "",
+        doc: "§2 scenes (`pine`, `needle-bundle`): the paper's texels, or the ground truth: \
+            the needles they were made from ray traced as cylinders (`src/needles.rs`); \
+            refused for `landscape` and `far-tree` (their conifers and grass stay texels); \
+            §1 and §3 scenes have no texels and ignore it",
+    },
+    Knob {
+        key: "distance",
+        kind: real_in(1.0, 5000.0, |s| s.distance, |s, v| s.distance = v),
+        unit: "metres",
+        doc: "`far-tree`: from the eye to the tree",
+    },
+];
+
+/// The knob of `key`, if there is one.
+pub fn knob(key: &str) -> Option<&'static Knob> {
+    KNOBS.iter().find(|k| k.key == key)
+}
+
 fn bad(key: &str, value: &str, reason: &str) -> Error {
     Error::BadSetting {
         key: key.to_string(),
@@ -144,47 +515,175 @@ fn bad(key: &str, value: &str, reason: &str) -> Error {
     }
 }
 
-fn parse_int(key: &str, value: &str, lo: u32, hi: u32) -> Result<u32, Error> {
-    let v: u32 = value
-        .trim()
-        .parse()
-        .map_err(|_| bad(key, value, "not a whole number"))?;
-    if v < lo || v > hi {
-        return Err(bad(key, value, &format!("must be in {lo}..={hi}")));
-    }
-    Ok(v)
-}
-
-fn parse_finite(key: &str, value: &str) -> Result<f32, Error> {
-    let v: f32 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
-    if !v.is_finite() {
-        return Err(bad(key, value, "not finite"));
-    }
-    Ok(v)
-}
-
-fn parse_levels(key: &str, value: &str, lo: u32, hi: u32) -> Result<[u32; MAX_LEVELS], Error> {
-    let parts: Vec<&str> = value.split(',').collect();
-    if parts.len() != MAX_LEVELS {
-        return Err(bad(
-            key,
-            value,
-            &format!("needs {MAX_LEVELS} comma-separated values, one per stem level"),
-        ));
-    }
-    let mut out = [0; MAX_LEVELS];
-    for (o, p) in out.iter_mut().zip(parts) {
-        *o = parse_int(key, p, lo, hi)
-            .map_err(|_| bad(key, value, &format!("each value must be in {lo}..={hi}")))?;
-    }
-    Ok(out)
-}
-
 fn join(v: &[u32]) -> String {
     v.iter()
         .map(|x| x.to_string())
         .collect::<Vec<_>>()
         .join(",")
+}
+
+impl Knob {
+    /// What kind of value it is: `integer`, `number`, `3 integers` or `choice`.
+    pub fn kind_name(&self) -> String {
+        match self.kind {
+            Kind::Int { .. } | Kind::Seed { .. } => String::from("integer"),
+            Kind::Real { .. } => String::from("number"),
+            Kind::Levels { .. } => format!("{MAX_LEVELS} integers"),
+            Kind::Choice { .. } => String::from("choice"),
+        }
+    }
+
+    /// The values it takes, as refusals state them: `1..=16384`, `(0, 90]`,
+    /// `0..=2^64-1`; lists say `each`, choices list their words.
+    pub fn range(&self) -> String {
+        match self.kind {
+            Kind::Int { lo, hi, rule, .. } => match rule {
+                Rule::Any => format!("{lo}..={hi}"),
+                Rule::PowerOfTwo => format!("{lo}..={hi}, a power of two"),
+                Rule::Odd => format!("{lo}..={hi}, odd"),
+            },
+            Kind::Seed { .. } => String::from("0..=2^64-1"),
+            Kind::Real {
+                lo, hi, open_lo, ..
+            } => Self::real_range(lo, hi, open_lo),
+            Kind::Levels { lo, hi, .. } => format!("each {lo}..={hi}"),
+            Kind::Choice { words, .. } => words.join(", "),
+        }
+    }
+
+    fn real_range(lo: f32, hi: f32, open_lo: bool) -> String {
+        if open_lo {
+            format!("({lo}, {hi}]")
+        } else {
+            format!("{lo}..={hi}")
+        }
+    }
+
+    /// `must be in RANGE UNIT` (the unit when there is one).
+    fn must_be_in(&self, range: &str) -> String {
+        if self.unit.is_empty() {
+            format!("must be in {range}")
+        } else {
+            format!("must be in {range} {}", self.unit)
+        }
+    }
+
+    /// A whole number in `lo..=hi` (spaces around it ignored).
+    fn int(&self, value: &str, lo: u32, hi: u32) -> Result<u32, Error> {
+        let v: u32 = value
+            .trim()
+            .parse()
+            .map_err(|_| bad(self.key, value, "not a whole number"))?;
+        if v < lo || v > hi {
+            return Err(bad(
+                self.key,
+                value,
+                &self.must_be_in(&format!("{lo}..={hi}")),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// Parse `value` (as typed on the command line), check it and store it in `s`.
+    pub fn apply(&self, s: &mut Settings, value: &str) -> Result<(), Error> {
+        let key = self.key;
+        match self.kind {
+            Kind::Int {
+                lo, hi, rule, set, ..
+            } => {
+                let v = self.int(value, lo, hi)?;
+                match rule {
+                    Rule::PowerOfTwo if !v.is_power_of_two() => {
+                        return Err(bad(key, value, "must be a power of two"))
+                    }
+                    Rule::Odd if v % 2 == 0 => return Err(bad(key, value, "must be odd")),
+                    _ => {}
+                }
+                set(s, v);
+            }
+            Kind::Seed { set, .. } => {
+                let v = value.parse().map_err(|_| {
+                    bad(
+                        key,
+                        value,
+                        &format!("not a whole number in {}", self.range()),
+                    )
+                })?;
+                set(s, v);
+            }
+            Kind::Real {
+                lo,
+                hi,
+                open_lo,
+                why,
+                set,
+                ..
+            } => {
+                let v: f32 = value.parse().map_err(|_| bad(key, value, "not a number"))?;
+                if !v.is_finite() {
+                    return Err(bad(key, value, "not finite"));
+                }
+                let inside = if open_lo {
+                    v > lo && v <= hi
+                } else {
+                    (lo..=hi).contains(&v)
+                };
+                if !inside {
+                    let mut reason = self.must_be_in(&Self::real_range(lo, hi, open_lo));
+                    if !why.is_empty() {
+                        reason = format!("{reason}: {why}");
+                    }
+                    return Err(bad(key, value, &reason));
+                }
+                set(s, v);
+            }
+            Kind::Levels { lo, hi, set, .. } => {
+                let parts: Vec<&str> = value.split(',').collect();
+                if parts.len() != MAX_LEVELS {
+                    return Err(bad(
+                        key,
+                        value,
+                        &format!("needs {MAX_LEVELS} comma-separated values, one per stem level"),
+                    ));
+                }
+                let mut out = [0; MAX_LEVELS];
+                for (o, p) in out.iter_mut().zip(parts) {
+                    *o = self.int(p, lo, hi).map_err(|_| {
+                        bad(
+                            key,
+                            value,
+                            &format!("each value {}", self.must_be_in(&format!("{lo}..={hi}"))),
+                        )
+                    })?;
+                }
+                set(s, out);
+            }
+            Kind::Choice { words, set, .. } => {
+                let i = words.iter().position(|w| *w == value).ok_or_else(|| {
+                    let quoted: Vec<String> = words.iter().map(|w| format!("'{w}'")).collect();
+                    let (last, rest) = quoted.split_last().expect("a choice has words");
+                    bad(
+                        key,
+                        value,
+                        &format!("must be {} or {last}", rest.join(", ")),
+                    )
+                })?;
+                set(s, i);
+            }
+        }
+        Ok(())
+    }
+
+    /// Its value in `s`, as it would be typed with `--set`.
+    pub fn value(&self, s: &Settings) -> String {
+        match self.kind {
+            Kind::Int { get, .. } => get(s).to_string(),
+            Kind::Seed { get, .. } => get(s).to_string(),
+            Kind::Real { get, .. } => format!("{}", get(s)),
+            Kind::Levels { get, .. } => join(&get(s)),
+            Kind::Choice { words, get, .. } => String::from(words[get(s)]),
+        }
+    }
 }
 
 impl Settings {
@@ -265,185 +764,93 @@ impl Settings {
         })
     }
 
-    /// Set `key` to `value` (both as typed on the command line).
+    /// Set `key` to `value` (both as typed on the command line), by its
+    /// [`Knob`].
     pub fn apply(&mut self, key: &str, value: &str) -> Result<(), Error> {
-        match key {
-            "width" => self.width = parse_int(key, value, 1, MAX_SIDE)?,
-            "height" => self.height = parse_int(key, value, 1, MAX_SIDE)?,
-            "sz-size" => self.sz_size = parse_int(key, value, 1, MAX_SIDE)?,
-            "seed" => {
-                self.seed = value
-                    .parse()
-                    .map_err(|_| bad(key, value, "not a whole number in 0..=2^64-1"))?
-            }
-            "sun-azimuth" => {
-                let v = parse_finite(key, value)?;
-                if !(-360.0..=360.0).contains(&v) {
-                    return Err(bad(key, value, "must be in -360..=360 degrees"));
-                }
-                self.sun_azimuth_deg = v;
-            }
-            "sun-elevation" => {
-                let v = parse_finite(key, value)?;
-                if !(v > 0.0 && v <= 90.0) {
-                    return Err(bad(
-                        key,
-                        value,
-                        "must be in (0, 90] degrees: a sun at or below the horizon lights nothing",
-                    ));
-                }
-                self.sun_elevation_deg = v;
-            }
-            "trees" => self.trees = parse_int(key, value, 1, MAX_TREES)?,
-            "leaf-density" => {
-                let v = parse_finite(key, value)?;
-                if !(0.0..=8.0).contains(&v) {
-                    return Err(bad(key, value, "must be in 0..=8"));
-                }
-                self.detail.leaf_density = v;
-            }
-            "stem-levels" => self.detail.stem_levels = parse_int(key, value, 1, MAX_LEVELS as u32)?,
-            "stem-sides" => self.detail.sides = parse_levels(key, value, 3, 64)?,
-            "stem-segments" => self.detail.segments = parse_levels(key, value, 0, 64)?,
-            "gamma" => {
-                let v = parse_finite(key, value)?;
-                if !(0.0..=10_000.0).contains(&v) {
-                    return Err(bad(key, value, "must be in 0..=10000"));
-                }
-                self.gamma = v;
-            }
-            "step" | "shadow-step" => {
-                let v = parse_finite(key, value)?;
-                if !(v > 0.0 && v <= 16.0) {
-                    return Err(bad(key, value, "must be in (0, 16] voxel edges"));
-                }
-                if key == "step" {
-                    self.step = v;
-                } else {
-                    self.shadow_step = v;
-                }
-            }
-            "texel-resolution" => self.texel_resolution = parse_int(key, value, 1, 128)?,
-            "volume-resolution" => {
-                let v = parse_int(key, value, 2, 256)?;
-                if !v.is_power_of_two() {
-                    return Err(bad(key, value, "must be a power of two"));
-                }
-                self.volume_resolution = v;
-            }
-            "level-bias" => {
-                let v = parse_finite(key, value)?;
-                if !(-8.0..=8.0).contains(&v) {
-                    return Err(bad(key, value, "must be in -8..=8"));
-                }
-                self.level_bias = v;
-            }
-            "light-grid" => self.light_grid = parse_int(key, value, 1, 32)?,
-            "shadow-mode" => {
-                use crate::section1::ShadowMode;
-                self.shadow_mode = match value {
-                    "sz" => ShadowMode::Sz,
-                    "pcf" => ShadowMode::Pcf(match self.shadow_mode {
-                        ShadowMode::Pcf(k) => k,
-                        _ => 3,
-                    }),
-                    "exact" => ShadowMode::Exact,
-                    _ => return Err(bad(key, value, "must be 'sz', 'pcf' or 'exact'")),
-                }
-            }
-            "pcf-kernel" => {
-                let k = parse_int(key, value, 1, 15)?;
-                if k % 2 == 0 {
-                    return Err(bad(key, value, "must be odd"));
-                }
-                self.shadow_mode = crate::section1::ShadowMode::Pcf(k);
-            }
-            "memory-limit-mib" => self.memory_limit_mib = parse_int(key, value, 16, 1 << 20)?,
-            "far-fraction" => {
-                let v = parse_finite(key, value)?;
-                if !(v > 0.0 && v <= 1.0) {
-                    return Err(bad(key, value, "must be in (0, 1]"));
-                }
-                self.far_fraction = v;
-            }
-            "needles" => self.needles = parse_int(key, value, 0, 1000)?,
-            "supersample" => self.supersample = parse_int(key, value, 1, 16)?,
-            "conifer-mode" => {
-                self.cylinders = match value {
-                    "texels" => false,
-                    "cylinders" => true,
-                    _ => return Err(bad(key, value, "must be 'texels' or 'cylinders'")),
-                }
-            }
-            "distance" => {
-                let v = parse_finite(key, value)?;
-                if !(1.0..=5000.0).contains(&v) {
-                    return Err(bad(key, value, "must be in 1..=5000 metres"));
-                }
-                self.distance = v;
-            }
-            "bsp" => {
-                self.bsp = match value {
-                    "on" => true,
-                    "off" => false,
-                    _ => return Err(bad(key, value, "must be 'on' or 'off'")),
-                }
-            }
-            _ => return Err(Error::UnknownSetting(key.to_string())),
-        }
-        Ok(())
+        knob(key)
+            .ok_or_else(|| Error::UnknownSetting(key.to_string()))?
+            .apply(self, value)
     }
 
-    /// `(key, value)` pairs of every setting, in [`KEYS`] order, for the manifest.
+    /// `(key, value)` pairs of every setting, in [`KNOBS`] order, for the manifest.
     pub fn entries(&self) -> Vec<(&'static str, String)> {
-        alloc::vec![
-            ("width", self.width.to_string()),
-            ("height", self.height.to_string()),
-            ("seed", self.seed.to_string()),
-            ("sz-size", self.sz_size.to_string()),
-            ("sun-azimuth", format!("{}", self.sun_azimuth_deg)),
-            ("sun-elevation", format!("{}", self.sun_elevation_deg)),
-            ("trees", self.trees.to_string()),
-            ("leaf-density", format!("{}", self.detail.leaf_density)),
-            ("stem-levels", self.detail.stem_levels.to_string()),
-            ("stem-sides", join(&self.detail.sides)),
-            ("stem-segments", join(&self.detail.segments)),
-            ("gamma", format!("{}", self.gamma)),
-            ("step", format!("{}", self.step)),
-            ("shadow-step", format!("{}", self.shadow_step)),
-            ("texel-resolution", self.texel_resolution.to_string()),
-            ("needles", self.needles.to_string()),
-            ("bsp", String::from(if self.bsp { "on" } else { "off" })),
-            ("volume-resolution", self.volume_resolution.to_string()),
-            ("level-bias", format!("{}", self.level_bias)),
-            ("light-grid", self.light_grid.to_string()),
-            ("far-fraction", format!("{}", self.far_fraction)),
-            (
-                "shadow-mode",
-                String::from(match self.shadow_mode {
-                    crate::section1::ShadowMode::Sz => "sz",
-                    crate::section1::ShadowMode::Pcf(_) => "pcf",
-                    crate::section1::ShadowMode::Exact => "exact",
-                }),
-            ),
-            (
-                "pcf-kernel",
-                match self.shadow_mode {
-                    crate::section1::ShadowMode::Pcf(k) => k.to_string(),
-                    _ => String::from("1"),
-                },
-            ),
-            ("memory-limit-mib", self.memory_limit_mib.to_string()),
-            ("supersample", self.supersample.to_string()),
-            (
-                "conifer-mode",
-                String::from(if self.cylinders {
-                    "cylinders"
-                } else {
-                    "texels"
-                }),
-            ),
-            ("distance", format!("{}", self.distance)),
-        ]
+        KNOBS.iter().map(|k| (k.key, k.value(self))).collect()
     }
+}
+
+/// Every knob's row for people: key, kind, range, default (its value in
+/// `defaults`), unit and meaning.
+#[cfg(feature = "std")]
+fn rows(defaults: &Settings) -> Vec<[String; 6]> {
+    KNOBS
+        .iter()
+        .map(|k| {
+            [
+                String::from(k.key),
+                k.kind_name(),
+                k.range(),
+                k.value(defaults),
+                String::from(k.unit),
+                String::from(k.doc),
+            ]
+        })
+        .collect()
+}
+
+/// `sylva settings`: every knob on one line, columns aligned (key, kind,
+/// range, default from `defaults`, unit, meaning; Markdown's backticks
+/// dropped).
+#[cfg(feature = "std")]
+pub fn listing(defaults: &Settings) -> String {
+    let head = ["key", "kind", "range", "default", "unit", "meaning"].map(String::from);
+    let mut all = alloc::vec![head];
+    all.extend(rows(defaults));
+    let mut widths = [0usize; 5];
+    for r in &all {
+        for (w, c) in widths.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for r in &all {
+        let mut line = String::new();
+        for (w, c) in widths.iter().zip(r) {
+            line.push_str(c);
+            line.extend(core::iter::repeat_n(' ', w - c.chars().count() + 2));
+        }
+        line.push_str(&r[5].replace('`', ""));
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+/// The settings table of `spec/scene-settings.md` (`sylva settings
+/// --markdown`): one row per knob, defaults from `defaults`.
+#[cfg(feature = "std")]
+pub fn markdown(defaults: &Settings) -> String {
+    let mut out = String::from(
+        "| key | kind | range | default | unit | meaning |\n|---|---|---|---|---|---|\n",
+    );
+    for (k, r) in KNOBS.iter().zip(rows(defaults)) {
+        let range = match k.kind {
+            Kind::Choice { words, .. } => {
+                let w: Vec<String> = words.iter().map(|w| format!("`{w}`")).collect();
+                w.join(", ")
+            }
+            _ => format!("`{}`", r[2]),
+        };
+        let cells = [
+            format!("`{}`", r[0]),
+            r[1].clone(),
+            range,
+            format!("`{}`", r[3]),
+            r[4].clone(),
+            r[5].replace('|', "\\|"),
+        ];
+        out.push_str("| ");
+        out.push_str(&cells.join(" | "));
+        out.push_str(" |\n");
+    }
+    out
 }

@@ -15,6 +15,7 @@ use sylva::Error;
 const USAGE: &str = "usage:
   sylva scenes
   sylva scene show NAME > FILE.json
+  sylva settings [SCENE] [--markdown]
   sylva render (SCENE | FILE.json | --all) [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
   sylva export SCENE [--out DIR] [--width W] [--height H] [--set KEY=VALUE]...
   sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...
@@ -494,6 +495,34 @@ fn tradeoff_cmd(args: &[String]) -> Result<(), Usage> {
     Ok(())
 }
 
+/// `sylva settings [SCENE] [--markdown]`: every knob with its kind, range,
+/// default (the scene's, when one is named), unit and meaning.
+fn settings_cmd(args: &[String]) -> Result<(), Usage> {
+    let (mut scene, mut markdown) = (None::<&str>, false);
+    for a in args {
+        match a.as_str() {
+            "--markdown" => markdown = true,
+            o if o.starts_with('-') => return Err(Usage(format!("unknown option '{o}'"))),
+            name if scene.is_none() => scene = Some(name),
+            _ => {
+                return Err(Usage(String::from(
+                    "usage: sylva settings [SCENE] [--markdown]",
+                )))
+            }
+        }
+    }
+    let defaults = match scene {
+        Some(name) => scenes::default_settings(name)?,
+        None => Settings::default(),
+    };
+    if markdown {
+        print!("{}", sylva::settings::markdown(&defaults));
+    } else {
+        print!("{}", sylva::settings::listing(&defaults));
+    }
+    Ok(())
+}
+
 fn run(args: &[String]) -> Result<(), Usage> {
     match args.first().map(String::as_str) {
         Some("scenes") if args.len() == 1 => {
@@ -506,6 +535,7 @@ fn run(args: &[String]) -> Result<(), Usage> {
         Some("export") => export(&args[1..]),
         Some("bench") => bench(&args[1..]),
         Some("tradeoff") => tradeoff_cmd(&args[1..]),
+        Some("settings") => settings_cmd(&args[1..]),
         Some("scene") => match (args.get(1).map(String::as_str), args.get(2)) {
             (Some("show"), Some(name)) if args.len() == 3 => {
                 let s = scenes::default_settings(name)?;
