@@ -42,6 +42,8 @@ pub mod bsp;
 pub mod compare;
 pub mod error;
 pub mod gl;
+#[cfg(feature = "std")]
+pub mod json;
 pub mod landscape;
 pub mod lighting;
 pub mod math;

@@ -5,8 +5,10 @@
 //! file is written, so a failed render leaves any earlier result untouched.
 
 use crate::error::Error;
+use crate::json::{self, Pairs, F32, F64};
 use crate::scene::Scene;
 use crate::stages::{Stage, StageData};
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::fs;
 use std::io::Write as _;
@@ -144,24 +146,6 @@ pub fn write_stage(dir: &Path, stage: &Stage) -> Result<(), Error> {
     Ok(())
 }
 
-/// A JSON string literal.
-pub fn json_string(s: &str) -> String {
-    let mut out = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(out, "\\u{:04x}", c as u32);
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
-
 /// What the manifest records besides the stages.
 pub struct RunInfo<'a> {
     /// The scene rendered.
@@ -174,104 +158,128 @@ pub struct RunInfo<'a> {
     pub texel_boxes: usize,
 }
 
-fn vec3_json(v: glam::Vec3) -> String {
-    format!("[{}, {}, {}]", v.x, v.y, v.z)
+/// One tree of the manifest and of `scene.json`.
+#[derive(Serialize)]
+struct TreeJson<'a> {
+    species: &'a str,
+    position: [F32; 3],
+    stems: usize,
+    leaves: usize,
+    first_triangle: usize,
+    triangles: usize,
+    technique: &'a str,
+    screen_fraction: F32,
+    distance: F32,
 }
 
-fn vec4_json(v: glam::Vec4) -> String {
-    format!("[{}, {}, {}, {}]", v.x, v.y, v.z, v.w)
+fn trees_json(scene: &Scene) -> Vec<TreeJson<'_>> {
+    scene
+        .trees
+        .iter()
+        .map(|t| TreeJson {
+            species: &t.species,
+            position: json::vec3(t.position),
+            stems: t.stems,
+            leaves: t.leaves,
+            first_triangle: t.first_triangle,
+            triangles: t.triangles,
+            technique: &t.technique,
+            screen_fraction: F32(t.screen_fraction),
+            distance: F32(t.distance),
+        })
+        .collect()
 }
 
-fn settings_json(s: &mut String, settings: &[(&'static str, String)]) {
-    s.push_str("  \"settings\": {");
-    for (i, (k, v)) in settings.iter().enumerate() {
-        let _ = write!(
-            s,
-            "{}\n    {}: {}",
-            if i == 0 { "" } else { "," },
-            json_string(k),
-            json_string(v)
-        );
-    }
-    s.push_str("\n  },\n");
+#[derive(Serialize)]
+struct CompareJson {
+    method: &'static str,
+    threshold: F64,
+    max_failing: &'static str,
 }
 
-fn trees_json(s: &mut String, scene: &Scene) {
-    s.push_str("  \"trees\": [");
-    for (i, t) in scene.trees.iter().enumerate() {
-        let _ = write!(
-            s,
-            "{}\n    {{\"species\": {}, \"position\": {}, \"stems\": {}, \"leaves\": {}, \"first_triangle\": {}, \"triangles\": {}, \"technique\": {}, \"screen_fraction\": {}, \"distance\": {}}}",
-            if i == 0 { "" } else { "," },
-            json_string(&t.species),
-            vec3_json(t.position),
-            t.stems,
-            t.leaves,
-            t.first_triangle,
-            t.triangles,
-            json_string(&t.technique),
-            t.screen_fraction,
-            t.distance
-        );
-    }
-    s.push_str(if scene.trees.is_empty() {
-        "],\n"
-    } else {
-        "\n  ],\n"
-    });
+#[derive(Serialize)]
+struct StageJson {
+    name: &'static str,
+    width: u32,
+    height: u32,
+    #[serde(rename = "type")]
+    kind: &'static str,
+    channels: u8,
+    view: String,
+    data: String,
+    digest: String,
+    seconds: F64,
+    compare: CompareJson,
+}
+
+#[derive(Serialize)]
+struct ManifestJson<'a> {
+    scene: &'a str,
+    width: u32,
+    height: u32,
+    settings: Pairs<'a>,
+    triangles: usize,
+    texel_boxes: usize,
+    leaf_triangles: usize,
+    triangles_in_view: usize,
+    trees: Vec<TreeJson<'a>>,
+    stages: Vec<StageJson>,
 }
 
 /// The manifest: scene, size, settings, triangle counts, trees, per stage its
-/// files, channel layout, digest and seconds.
+/// files, channel layout, digest, seconds (to the microsecond) and
+/// recommended comparison; each tree and each stage on one line.
 pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
-    let mut s = String::from("{\n");
     let (w, h) = stages
         .iter()
         .find(|st| st.name == "final")
         .map(|st| (st.width, st.height))
         .unwrap_or((0, 0));
     let scene = info.scene;
-    let _ = writeln!(s, "  \"scene\": {},", json_string(&scene.name));
-    let _ = writeln!(s, "  \"width\": {w},\n  \"height\": {h},");
-    settings_json(&mut s, info.settings);
-    let _ = writeln!(s, "  \"triangles\": {},", scene.mesh.triangles.len());
-    let _ = writeln!(s, "  \"texel_boxes\": {},", info.texel_boxes);
-    let leaf_triangles: usize = scene.trees.iter().map(|t| 2 * t.leaves).sum();
-    let _ = writeln!(s, "  \"leaf_triangles\": {leaf_triangles},");
     let aspect = if h > 0 { w as f32 / h as f32 } else { 1.0 };
-    let _ = writeln!(
-        s,
-        "  \"triangles_in_view\": {},",
-        scene.triangles_in_view(aspect)
-    );
-    trees_json(&mut s, scene);
-    s.push_str("  \"stages\": [");
-    for (i, st) in stages.iter().enumerate() {
-        let (view, data) = stage_files(st);
-        let kind = match st.data {
-            StageData::U8 { .. } => "u8",
-            StageData::F32 { .. } => "f32",
-        };
-        let secs = info.seconds.get(i).copied().unwrap_or(0.0);
-        let _ = write!(
-            s,
-            "{}\n    {{\"name\": {}, \"width\": {}, \"height\": {}, \"type\": \"{kind}\", \"channels\": {}, \"view\": {}, \"data\": {}, \"digest\": \"{:016x}\", \"seconds\": {:.6}, \"compare\": {{\"method\": \"{}\", \"threshold\": {}, \"max_failing\": \"{}\"}}}}",
-            if i == 0 { "" } else { "," },
-            json_string(st.name),
-            st.width,
-            st.height,
-            st.data.channels(),
-            json_string(&view),
-            json_string(&data),
-            st.digest(),
-            secs,
-            crate::stages::recommended_comparison(st).0,
-            crate::stages::recommended_comparison(st).1,
-            crate::stages::recommended_comparison(st).2
-        );
-    }
-    s.push_str("\n  ]\n}\n");
-    s
+    let stages = stages
+        .iter()
+        .enumerate()
+        .map(|(i, st)| {
+            let (view, data) = stage_files(st);
+            let (method, threshold, max_failing) = crate::stages::recommended_comparison(st);
+            let secs = info.seconds.get(i).copied().unwrap_or(0.0);
+            StageJson {
+                name: st.name,
+                width: st.width,
+                height: st.height,
+                kind: match st.data {
+                    StageData::U8 { .. } => "u8",
+                    StageData::F32 { .. } => "f32",
+                },
+                channels: st.data.channels(),
+                view,
+                data,
+                digest: format!("{:016x}", st.digest()),
+                seconds: F64(crate::math::round64(secs * 1e6) / 1e6),
+                compare: CompareJson {
+                    method,
+                    threshold: F64(threshold),
+                    max_failing,
+                },
+            }
+        })
+        .collect();
+    json::to_string(
+        &ManifestJson {
+            scene: &scene.name,
+            width: w,
+            height: h,
+            settings: Pairs(info.settings),
+            triangles: scene.mesh.triangles.len(),
+            texel_boxes: info.texel_boxes,
+            leaf_triangles: scene.trees.iter().map(|t| 2 * t.leaves).sum(),
+            triangles_in_view: scene.triangles_in_view(aspect),
+            trees: trees_json(scene),
+            stages,
+        },
+        2,
+    )
 }
 
 /// Write a folder atomically: `fill` writes into `out_dir/.<name>.partial`,
@@ -391,69 +399,155 @@ pub fn scene_mtl(scene: &Scene) -> String {
     s
 }
 
+#[derive(Serialize)]
+struct ImageJson {
+    width: u32,
+    height: u32,
+}
+
+#[derive(Serialize)]
+struct CameraJson {
+    eye: [F32; 3],
+    target: [F32; 3],
+    up: [F32; 3],
+    fovy_deg: F32,
+    aspect: F32,
+    near: F32,
+    far: F32,
+    clip_from_world: [F32; 16],
+}
+
+#[derive(Serialize)]
+struct SunJson {
+    to_light: [F32; 3],
+    scene_ambient: [F32; 4],
+    ambient: [F32; 4],
+    diffuse: [F32; 4],
+    specular: [F32; 4],
+}
+
+#[derive(Serialize)]
+struct SzBufferJson {
+    width: u32,
+    height: u32,
+    clip_from_world: [F32; 16],
+    fit_margin: F32,
+    light_up_switch: F32,
+    min_half_extent: F32,
+}
+
+#[derive(Serialize)]
+struct ConstantsJson {
+    subpixel_bits: u32,
+    depth_clear: F32,
+    alpha_test_ref: F32,
+    two_sided_lighting: bool,
+    local_viewer: bool,
+    texture_env: &'static str,
+    texture_filter: &'static str,
+    texture_wrap: &'static str,
+    depth_func: &'static str,
+}
+
+#[derive(Serialize)]
+struct SurfaceJson<'a> {
+    name: &'a str,
+    ambient: [F32; 4],
+    diffuse: [F32; 4],
+    specular: [F32; 4],
+    emission: [F32; 4],
+    shininess: F32,
+    texture: Option<String>,
+    alpha_test: bool,
+}
+
+#[derive(Serialize)]
+struct SceneJson<'a> {
+    scene: &'a str,
+    image: ImageJson,
+    camera: CameraJson,
+    sun: SunJson,
+    sz_buffer: SzBufferJson,
+    sky: [F32; 3],
+    constants: ConstantsJson,
+    surfaces: Vec<SurfaceJson<'a>>,
+    triangles: usize,
+    trees: Vec<TreeJson<'a>>,
+    settings: Pairs<'a>,
+}
+
 /// `scene.json`: camera, sun, SZ-buffer, image size, surfaces and every
 /// constant a renderer needs to draw exactly what sylva draws.
 pub fn scene_json(scene: &Scene, settings: &crate::settings::Settings) -> String {
     let c = &scene.camera;
     let l = &scene.light;
     let aspect = settings.width as f32 / settings.height as f32;
-    let sz = crate::section1::light_clip_from_world(scene);
-    let mut s = String::from("{\n");
-    let _ = writeln!(s, "  \"scene\": {},", json_string(&scene.name));
-    let _ = writeln!(
-        s,
-        "  \"image\": {{\"width\": {}, \"height\": {}}},",
-        settings.width, settings.height
-    );
-    let _ = writeln!(
-        s,
-        "  \"camera\": {{\"eye\": {}, \"target\": {}, \"up\": {}, \"fovy_deg\": {}, \"aspect\": {}, \"near\": {}, \"far\": {}, \"clip_from_world\": {}}},",
-        vec3_json(c.eye), vec3_json(c.target), vec3_json(c.up), c.fovy_deg, aspect, c.near, c.far,
-        mat4_json(&c.clip_from_world(aspect))
-    );
-    let _ = writeln!(
-        s,
-        "  \"sun\": {{\"to_light\": {}, \"scene_ambient\": {}, \"ambient\": {}, \"diffuse\": {}, \"specular\": {}}},",
-        vec3_json(l.to_light), vec4_json(l.scene_ambient), vec4_json(l.ambient), vec4_json(l.diffuse), vec4_json(l.specular)
-    );
-    let _ = writeln!(
-        s,
-        "  \"sz_buffer\": {{\"width\": {0}, \"height\": {0}, \"clip_from_world\": {1}, \"fit_margin\": {2}, \"light_up_switch\": {3}, \"min_half_extent\": {4}}},",
-        settings.sz_size, mat4_json(&sz), crate::section1::SZ_FIT_MARGIN, crate::section1::LIGHT_UP_SWITCH, crate::section1::SZ_MIN_HALF_EXTENT
-    );
-    let _ = writeln!(s, "  \"sky\": {},", vec3_json(scene.sky));
-    let _ = writeln!(
-        s,
-        "  \"constants\": {{\"subpixel_bits\": {}, \"depth_clear\": {}, \"alpha_test_ref\": {}, \"two_sided_lighting\": true, \"local_viewer\": false, \"texture_env\": \"GL_MODULATE\", \"texture_filter\": \"GL_NEAREST\", \"texture_wrap\": \"GL_REPEAT\", \"depth_func\": \"GL_LESS\"}},",
-        crate::gl::SUBPIXEL_BITS, crate::gl::DEPTH_CLEAR, crate::section1::ALPHA_TEST_REF
-    );
-    s.push_str("  \"surfaces\": [");
-    for (i, surf) in scene.surfaces.iter().enumerate() {
-        let m = &surf.material;
-        let tex = surf
-            .texture
-            .map(|t| json_string(&texture_file(t)))
-            .unwrap_or_else(|| String::from("null"));
-        let _ = write!(
-            s,
-            "{}\n    {{\"name\": {}, \"ambient\": {}, \"diffuse\": {}, \"specular\": {}, \"emission\": {}, \"shininess\": {}, \"texture\": {tex}, \"alpha_test\": {}}}",
-            if i == 0 { "" } else { "," },
-            json_string(&surf.name), vec4_json(m.ambient), vec4_json(m.diffuse), vec4_json(m.specular), vec4_json(m.emission), m.shininess, surf.alpha_test
-        );
-    }
-    s.push_str("\n  ],\n");
-    let _ = writeln!(s, "  \"triangles\": {},", scene.mesh.triangles.len());
-    trees_json(&mut s, scene);
-    settings_json(&mut s, &settings.entries());
-    // Remove the trailing comma of the last member.
-    let trimmed = s.trim_end().trim_end_matches(',').to_string();
-    trimmed + "\n}\n"
-}
-
-fn mat4_json(m: &glam::Mat4) -> String {
-    let a = m.to_cols_array();
-    let parts: Vec<String> = a.iter().map(|v| format!("{v}")).collect();
-    format!("[{}]", parts.join(", "))
+    let entries = settings.entries();
+    let doc = SceneJson {
+        scene: &scene.name,
+        image: ImageJson {
+            width: settings.width,
+            height: settings.height,
+        },
+        camera: CameraJson {
+            eye: json::vec3(c.eye),
+            target: json::vec3(c.target),
+            up: json::vec3(c.up),
+            fovy_deg: F32(c.fovy_deg),
+            aspect: F32(aspect),
+            near: F32(c.near),
+            far: F32(c.far),
+            clip_from_world: json::mat4(&c.clip_from_world(aspect)),
+        },
+        sun: SunJson {
+            to_light: json::vec3(l.to_light),
+            scene_ambient: json::vec4(l.scene_ambient),
+            ambient: json::vec4(l.ambient),
+            diffuse: json::vec4(l.diffuse),
+            specular: json::vec4(l.specular),
+        },
+        sz_buffer: SzBufferJson {
+            width: settings.sz_size,
+            height: settings.sz_size,
+            clip_from_world: json::mat4(&crate::section1::light_clip_from_world(scene)),
+            fit_margin: F32(crate::section1::SZ_FIT_MARGIN),
+            light_up_switch: F32(crate::section1::LIGHT_UP_SWITCH),
+            min_half_extent: F32(crate::section1::SZ_MIN_HALF_EXTENT),
+        },
+        sky: json::vec3(scene.sky),
+        constants: ConstantsJson {
+            subpixel_bits: crate::gl::SUBPIXEL_BITS,
+            depth_clear: F32(crate::gl::DEPTH_CLEAR),
+            alpha_test_ref: F32(crate::section1::ALPHA_TEST_REF),
+            two_sided_lighting: true,
+            local_viewer: false,
+            texture_env: "GL_MODULATE",
+            texture_filter: "GL_NEAREST",
+            texture_wrap: "GL_REPEAT",
+            depth_func: "GL_LESS",
+        },
+        surfaces: scene
+            .surfaces
+            .iter()
+            .map(|surf| {
+                let m = &surf.material;
+                SurfaceJson {
+                    name: &surf.name,
+                    ambient: json::vec4(m.ambient),
+                    diffuse: json::vec4(m.diffuse),
+                    specular: json::vec4(m.specular),
+                    emission: json::vec4(m.emission),
+                    shininess: F32(m.shininess),
+                    texture: surf.texture.map(texture_file),
+                    alpha_test: surf.alpha_test,
+                }
+            })
+            .collect(),
+        triangles: scene.mesh.triangles.len(),
+        trees: trees_json(scene),
+        settings: Pairs(&entries),
+    };
+    json::to_string(&doc, 2)
 }
 
 /// `sylva export` of a §1 scene: OBJ, MTL, texture PNGs and `scene.json`
@@ -491,6 +585,52 @@ pub fn volume_level_bytes(l: &crate::section3::VolumeLevel) -> Vec<u8> {
         .collect()
 }
 
+/// The channels of a texel grid's voxel, in file order.
+const TEXEL_CHANNELS: [&str; 7] = ["rho", "t_x", "t_y", "t_z", "kd", "ks", "ka"];
+const TEXEL_LAYOUT: &str = "f32 little-endian, channels interleaved, u fastest, then v, then w";
+/// The channels of a volume's voxel, in file order.
+const VOLUME_CHANNELS: [&str; 7] = [
+    "density", "normal_x", "normal_y", "normal_z", "albedo_r", "albedo_g", "albedo_b",
+];
+const VOLUME_LAYOUT: &str = "f32 little-endian, channels interleaved, u fastest, then v (up), then w; level k has levels[k]^3 voxels";
+
+/// `texel-grid-<i>.json`.
+#[derive(Serialize)]
+struct TexelGridJson {
+    nu: u32,
+    nv: u32,
+    nw: u32,
+    channels: [&'static str; 7],
+    layout: &'static str,
+    color: [F32; 3],
+    shininess: F32,
+}
+
+/// One box of `texel-boxes.json`.
+#[derive(Serialize)]
+struct TexelBoxJson {
+    grid: usize,
+    corners: [[F32; 3]; 8],
+}
+
+/// `volume-<i>.json`.
+#[derive(Serialize)]
+struct VolumeJson<'a> {
+    species: &'a str,
+    size: [F32; 3],
+    levels: Vec<u32>,
+    channels: [&'static str; 7],
+    layout: &'static str,
+}
+
+/// One cell of `texcells.json`.
+#[derive(Serialize)]
+struct TexcellJson {
+    volume: usize,
+    origin: [F32; 3],
+    axes: [[F32; 3]; 3],
+}
+
 /// `sylva export` of any scene: the polygons as for §1, and where the scene
 /// has them, §2's texel grids (`texel-grid-<i>.bin` + `.json`) and boxes
 /// (`texel-boxes.json`), §3's volumes (`volume-<i>-level-<k>.bin` +
@@ -510,56 +650,63 @@ pub fn write_export_media(
                     &dir.join(format!("texel-grid-{i}.bin")),
                     &texel_grid_bytes(g),
                 )?;
-                let header = format!(
-                    "{{\"nu\": {}, \"nv\": {}, \"nw\": {}, \"channels\": [\"rho\", \"t_x\", \"t_y\", \"t_z\", \"kd\", \"ks\", \"ka\"], \"layout\": \"f32 little-endian, channels interleaved, u fastest, then v, then w\", \"color\": {}, \"shininess\": {}}}\n",
-                    g.nu, g.nv, g.nw, vec3_json(glam::Vec3::from(g.color)), g.shininess
+                let header = json::to_string(
+                    &TexelGridJson {
+                        nu: g.nu,
+                        nv: g.nv,
+                        nw: g.nw,
+                        channels: TEXEL_CHANNELS,
+                        layout: TEXEL_LAYOUT,
+                        color: g.color.map(F32),
+                        shininess: F32(g.shininess),
+                    },
+                    0,
                 );
                 write_bytes(&dir.join(format!("texel-grid-{i}.json")), header.as_bytes())?;
             }
-            let mut s = String::from("[");
-            for (i, b) in t.boxes.iter().enumerate() {
-                let c: Vec<String> = b.corners.iter().map(|p| vec3_json(*p)).collect();
-                let _ = write!(
-                    s,
-                    "{}\n  {{\"grid\": {}, \"corners\": [{}]}}",
-                    if i == 0 { "" } else { "," },
-                    b.grid,
-                    c.join(", ")
-                );
-            }
-            s.push_str("\n]\n");
+            let boxes: Vec<TexelBoxJson> = t
+                .boxes
+                .iter()
+                .map(|b| TexelBoxJson {
+                    grid: b.grid,
+                    corners: b.corners.map(json::vec3),
+                })
+                .collect();
+            let s = json::to_string(&boxes, 1);
             write_bytes(&dir.join("texel-boxes.json"), s.as_bytes())?;
         }
         if let Some(v) = volumes {
             for (i, vol) in v.volumes.iter().enumerate() {
-                let mut ns = Vec::new();
+                let mut levels = Vec::new();
                 for (k, l) in vol.levels.iter().enumerate() {
                     write_bytes(
                         &dir.join(format!("volume-{i}-level-{k}.bin")),
                         &volume_level_bytes(l),
                     )?;
-                    ns.push(l.n.to_string());
+                    levels.push(l.n);
                 }
-                let header = format!(
-                    "{{\"species\": {}, \"size\": {}, \"levels\": [{}], \"channels\": [\"density\", \"normal_x\", \"normal_y\", \"normal_z\", \"albedo_r\", \"albedo_g\", \"albedo_b\"], \"layout\": \"f32 little-endian, channels interleaved, u fastest, then v (up), then w; level k has levels[k]^3 voxels\"}}\n",
-                    json_string(&vol.species), vec3_json(vol.size), ns.join(", ")
+                let header = json::to_string(
+                    &VolumeJson {
+                        species: &vol.species,
+                        size: json::vec3(vol.size),
+                        levels,
+                        channels: VOLUME_CHANNELS,
+                        layout: VOLUME_LAYOUT,
+                    },
+                    0,
                 );
                 write_bytes(&dir.join(format!("volume-{i}.json")), header.as_bytes())?;
             }
-            let mut s = String::from("[");
-            for (i, c) in v.cells.iter().enumerate() {
-                let _ = write!(
-                    s,
-                    "{}\n  {{\"volume\": {}, \"origin\": {}, \"axes\": [{}, {}, {}]}}",
-                    if i == 0 { "" } else { "," },
-                    c.volume,
-                    vec3_json(c.origin),
-                    vec3_json(c.axes.x_axis),
-                    vec3_json(c.axes.y_axis),
-                    vec3_json(c.axes.z_axis)
-                );
-            }
-            s.push_str("\n]\n");
+            let cells: Vec<TexcellJson> = v
+                .cells
+                .iter()
+                .map(|c| TexcellJson {
+                    volume: c.volume,
+                    origin: json::vec3(c.origin),
+                    axes: [c.axes.x_axis, c.axes.y_axis, c.axes.z_axis].map(json::vec3),
+                })
+                .collect();
+            let s = json::to_string(&cells, 1);
             write_bytes(&dir.join("texcells.json"), s.as_bytes())?;
         }
         write_bytes(&dir.join("scene.obj"), scene_obj(scene).as_bytes())?;

@@ -9,11 +9,11 @@
 //! ```
 
 use crate::error::Error;
+use crate::json::{self, Pairs, F32};
 use crate::scene::Camera;
 use crate::settings::Settings;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::format;
 use std::string::{String, ToString};
 use std::vec::Vec;
@@ -106,27 +106,45 @@ pub fn parse(file: &str, text: &str) -> Result<(String, Settings), Error> {
     Ok((f.scene, s))
 }
 
-/// The scene file of a built-in scene with `settings` (every setting, and
-/// the camera when one replaces the scene's).
+#[derive(Serialize)]
+struct ShowCamera {
+    eye: [F32; 3],
+    target: [F32; 3],
+    up: [F32; 3],
+    fovy_deg: F32,
+    near: F32,
+    far: F32,
+}
+
+#[derive(Serialize)]
+struct Show<'a> {
+    format: &'static str,
+    scene: &'a str,
+    settings: Pairs<'a>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    camera: Option<ShowCamera>,
+}
+
+/// The scene file of a built-in scene with `settings` (every setting as a
+/// string, as typed with `--set`, and the camera when one replaces the
+/// scene's), written by [`crate::json`].
 pub fn show(scene: &str, settings: &Settings) -> String {
-    let mut out =
-        format!("{{\n  \"format\": \"{FORMAT}\",\n  \"scene\": \"{scene}\",\n  \"settings\": {{");
-    for (i, (k, v)) in settings.entries().iter().enumerate() {
-        let _ = write!(
-            out,
-            "{}\n    \"{k}\": \"{v}\"",
-            if i == 0 { "" } else { "," }
-        );
-    }
-    out.push_str("\n  }");
-    if let Some(c) = settings.camera {
-        let v = |x: glam::Vec3| format!("[{}, {}, {}]", x.x, x.y, x.z);
-        let _ = write!(
-            out,
-            ",\n  \"camera\": {{\"eye\": {}, \"target\": {}, \"up\": {}, \"fovy_deg\": {}, \"near\": {}, \"far\": {}}}",
-            v(c.eye), v(c.target), v(c.up), c.fovy_deg, c.near, c.far
-        );
-    }
-    out.push_str("\n}\n");
-    out
+    let entries = settings.entries();
+    let camera = settings.camera.map(|c| ShowCamera {
+        eye: json::vec3(c.eye),
+        target: json::vec3(c.target),
+        up: json::vec3(c.up),
+        fovy_deg: F32(c.fovy_deg),
+        near: F32(c.near),
+        far: F32(c.far),
+    });
+    json::to_string(
+        &Show {
+            format: FORMAT,
+            scene,
+            settings: Pairs(&entries),
+            camera,
+        },
+        2,
+    )
 }
