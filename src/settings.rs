@@ -242,7 +242,10 @@ const fn real_above(
 
 use crate::section1::ShadowMode;
 
-/// Every knob, in the order the manifest and `spec/scene-settings.md` list them.
+/// Every knob, in the order the manifest and `spec/scene-settings.md` list
+/// them. Applied in this order, a manifest's settings give back the settings
+/// it was written from (`pcf-kernel` comes before `shadow-mode`, which may
+/// undo the PCF it selects).
 pub const KNOBS: &[Knob] = &[
     Knob {
         key: "width",
@@ -424,6 +427,22 @@ pub const KNOBS: &[Knob] = &[
         doc: "§4: a tree covering less of the image height than this is far (§3)",
     },
     Knob {
+        key: "pcf-kernel",
+        kind: Kind::Int {
+            lo: 1,
+            hi: 15,
+            rule: Rule::Odd,
+            get: |s| match s.shadow_mode {
+                ShadowMode::Pcf(k) => k,
+                _ => 1,
+            },
+            set: |s, k| s.shadow_mode = ShadowMode::Pcf(k),
+        },
+        unit: "texels",
+        doc: "§1: PCF kernel side; setting it selects `shadow-mode=pcf`; 1 (a single texel) \
+            when the mode is not `pcf`",
+    },
+    Knob {
         key: "shadow-mode",
         kind: Kind::Choice {
             words: &["sz", "pcf", "exact"],
@@ -445,22 +464,6 @@ pub const KNOBS: &[Knob] = &[
         doc: "§1: the paper's SZ test, percentage-closer filtering, or the exact ray-cast \
             ground truth (`spec/tradeoffs.md`); `pcf` keeps the kernel `pcf-kernel` set, or \
             takes 3",
-    },
-    Knob {
-        key: "pcf-kernel",
-        kind: Kind::Int {
-            lo: 1,
-            hi: 15,
-            rule: Rule::Odd,
-            get: |s| match s.shadow_mode {
-                ShadowMode::Pcf(k) => k,
-                _ => 1,
-            },
-            set: |s, k| s.shadow_mode = ShadowMode::Pcf(k),
-        },
-        unit: "texels",
-        doc: "§1: PCF kernel side; setting it selects `shadow-mode=pcf`; 1 (a single texel) \
-            when the mode is not `pcf`",
     },
     Knob {
         key: "memory-limit-mib",

@@ -250,3 +250,157 @@ fn readers_give_back_what_export_wrote() {
         .contains("line 1"));
     assert!(sylva::output::read_texel_grid("{}", &[]).is_err());
 }
+
+/// One rule for numbers in every JSON file: NaN and the infinities are the
+/// strings of `spec/vectors/`, f32 and f64 the shortest decimal.
+#[test]
+fn json_numbers_non_finite_as_strings_finite_as_shortest_decimals() {
+    use sylva::json::{to_string, F32, F64};
+    let v = [
+        F32(f32::NAN),
+        F32(f32::INFINITY),
+        F32(f32::NEG_INFINITY),
+        F32(0.1),
+        F32(-0.0),
+        F32(1.0),
+        F32(16777216.0),
+    ];
+    assert_eq!(
+        to_string(&v, 0),
+        "[\"NaN\", \"inf\", \"-inf\", 0.1, -0.0, 1.0, 16777216.0]\n"
+    );
+    let w = [F64(f64::NAN), F64(f64::NEG_INFINITY), F64(0.1), F64(1e-4)];
+    assert_eq!(to_string(&w, 0), "[\"NaN\", \"-inf\", 0.1, 0.0001]\n");
+}
+
+/// Every f32 written reads back to the same bits with Rust's own (correctly
+/// rounded) parser, in no more than the 9 significant digits an f32 needs:
+/// the extremes, subnormals, and 20,000 seeded bit patterns.
+#[test]
+fn json_f32_reads_back_to_the_same_bits() {
+    use sylva::json::{to_string, F32};
+    let mut xs = vec![
+        f32::MAX,
+        f32::MIN,
+        f32::MIN_POSITIVE,
+        f32::from_bits(1),
+        f32::from_bits(0x007f_ffff),
+        1.0 / 3.0,
+        0.3,
+        1.000_000_1,
+        -4.912_872_7e-7,
+    ];
+    let mut rng = sylva::rng::Pcg32::seeded(11);
+    while xs.len() < 20_000 {
+        let x = f32::from_bits(rng.next_u32());
+        if x.is_finite() {
+            xs.push(x);
+        }
+    }
+    for x in xs {
+        let text = to_string(&F32(x), 0);
+        let text = text.trim_end();
+        let back: f32 = text.parse().unwrap();
+        assert_eq!(back.to_bits(), x.to_bits(), "{x:e} written as {text}");
+        let mantissa = text.split('e').next().unwrap();
+        let digits = mantissa
+            .trim_start_matches('-')
+            .replace('.', "")
+            .trim_start_matches('0')
+            .trim_end_matches('0')
+            .len();
+        assert!(digits <= 9, "{x:e} written as {text}");
+    }
+}
+
+/// The layout: containers nested fewer than `levels` deep one member a line.
+#[test]
+fn json_layout_breaks_only_the_outer_levels() {
+    use sylva::json::to_string;
+    let v: serde_json::Value = serde_json::from_str(r#"{"a": [1, [2, 3]], "b": {}}"#).unwrap();
+    assert_eq!(to_string(&v, 0), "{\"a\": [1, [2, 3]], \"b\": {}}\n");
+    assert_eq!(
+        to_string(&v, 1),
+        "{\n  \"a\": [1, [2, 3]],\n  \"b\": {}\n}\n"
+    );
+    assert_eq!(
+        to_string(&v, 2),
+        "{\n  \"a\": [\n    1,\n    [2, 3]\n  ],\n  \"b\": {}\n}\n"
+    );
+}
+
+fn small_broadleaf() -> (sylva::settings::Settings, sylva::scene::Scene) {
+    let mut s = scenes::default_settings("broadleaf").unwrap();
+    for (k, v) in [
+        ("width", "8"),
+        ("height", "6"),
+        ("sz-size", "16"),
+        ("stem-levels", "1"),
+        ("leaf-density", "0"),
+    ] {
+        s.apply(k, v).unwrap();
+    }
+    let scene = scenes::build("broadleaf", &s).unwrap();
+    (s, scene)
+}
+
+/// A tree at or behind the near plane has an infinite screen fraction: the
+/// manifest stays JSON and says `"inf"`; every stage is one line with its
+/// name first and its digest later, as `.ci/run` reads it.
+#[test]
+fn manifest_is_json_even_with_non_finite_numbers() {
+    let (s, mut scene) = small_broadleaf();
+    scene.trees[0].screen_fraction = f32::INFINITY;
+    scene.trees[0].distance = f32::NAN;
+    let stages = sylva::stages::render_section1(&scene, &s, &mut |_| {}).unwrap();
+    let entries = s.entries();
+    let info = sylva::output::RunInfo {
+        scene: &scene,
+        settings: &entries,
+        seconds: &[0.25, 1e-7],
+        texel_boxes: 0,
+    };
+    let text = sylva::output::manifest_json(&info, &stages);
+    let m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(m["trees"][0]["screen_fraction"], "inf");
+    assert_eq!(m["trees"][0]["distance"], "NaN");
+    assert_eq!(m["settings"]["sz-size"], "16");
+    assert_eq!(m["stages"][0]["seconds"], 0.25);
+    assert_eq!(m["stages"][1]["seconds"], 0.0, "rounded to the microsecond");
+    let stage_lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("    {\"name\": \""))
+        .collect();
+    assert_eq!(stage_lines.len(), stages.len());
+    for (line, st) in stage_lines.iter().zip(&stages) {
+        assert!(line.starts_with(&format!("    {{\"name\": \"{}\", ", st.name)));
+        assert!(line.contains(&format!("\"digest\": \"{:016x}\"", st.digest())));
+    }
+}
+
+/// `scene.json`'s matrices read back (with Rust's parser) to the very f32s
+/// sylva draws with: the camera's and the SZ-buffer's `clip_from_world`.
+#[test]
+fn scene_json_matrices_read_back_exactly() {
+    let (s, scene) = small_broadleaf();
+    let text = sylva::output::scene_json(&scene, &s);
+    let matrices: Vec<Vec<f32>> = text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("\"clip_from_world\": ["))
+        .map(|rest| {
+            rest.trim_end_matches(',')
+                .trim_end_matches(']')
+                .split(", ")
+                .map(|t| t.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    let aspect = s.width as f32 / s.height as f32;
+    let camera = scene.camera.clip_from_world(aspect).to_cols_array();
+    let sz = sylva::section1::light_clip_from_world(&scene).to_cols_array();
+    assert_eq!(matrices.len(), 2);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&matrices[0]), bits(&camera));
+    assert_eq!(bits(&matrices[1]), bits(&sz));
+    let _: serde_json::Value = serde_json::from_str(&text).unwrap();
+}
