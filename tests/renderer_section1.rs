@@ -489,3 +489,33 @@ fn a16_to_u8_maps_nan_to_zero() {
     assert_eq!(to_u8(f32::NAN), 0);
     assert_eq!(to_u8(-f32::NAN), 0);
 }
+
+/// S5 with a soft (PCF) mask, the float composite: a pixel is
+/// `A + (B − A)·m/255` for `0 < m < 255`, exactly A at 0 and exactly B at
+/// 255 (`spec/decisions.md`, shadow modes).
+#[test]
+fn soft_mask_blends_a_toward_b_by_its_coverage() {
+    use sylva::section1::{composite_float, Image};
+    let a = [0.2f32, 0.4, 0.6];
+    let b = [0.8f32, 0.1, 0.0];
+    let masks = [0u8, 255, 51, 128, 1, 254];
+    let img = |c: [f32; 3]| Image {
+        width: masks.len() as u32,
+        height: 1,
+        rgb: vec![c; masks.len()],
+    };
+    let out = composite_float(&img(a), &img(b), &masks);
+    assert_eq!(out.rgb[0], a);
+    assert_eq!(out.rgb[1], b);
+    for (i, &m) in masks.iter().enumerate().skip(2) {
+        let t = m as f64 / 255.0;
+        for c in 0..3 {
+            let want = a[c] as f64 + (b[c] as f64 - a[c] as f64) * t;
+            let got = out.rgb[i][c] as f64;
+            assert!(
+                (got - want).abs() < 1e-7,
+                "mask {m}, channel {c}: {got} not {want}"
+            );
+        }
+    }
+}
