@@ -277,21 +277,11 @@ impl TexelBox {
     pub fn smallest_voxel_edge(&self, grid: &TexelGrid) -> f32 {
         let c = &self.corners;
         let mut e = f32::INFINITY;
-        for (a, b, n) in [
-            (0, 1, grid.nu),
-            (2, 3, grid.nu),
-            (4, 5, grid.nu),
-            (6, 7, grid.nu),
-            (0, 2, grid.nv),
-            (1, 3, grid.nv),
-            (4, 6, grid.nv),
-            (5, 7, grid.nv),
-            (0, 4, grid.nw),
-            (1, 5, grid.nw),
-            (2, 6, grid.nw),
-            (3, 7, grid.nw),
-        ] {
-            e = e.min((c[b] - c[a]).length() / n as f32);
+        for (axis, n) in [grid.nu, grid.nv, grid.nw].into_iter().enumerate() {
+            let bit = 1 << axis;
+            for i in (0..8).filter(|i| i & bit == 0) {
+                e = e.min((c[i | bit] - c[i]).length() / n as f32);
+            }
         }
         e
     }

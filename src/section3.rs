@@ -426,16 +426,9 @@ impl<'a> Ctx<'a> {
             let vol = &self.scene.volumes[cell.volume];
             let lv = (level as usize).min(vol.levels.len() - 1);
             let ds = self.voxel_edge(cell, lv as u32);
-            let mut k = 0u32;
-            loop {
-                let start = t0 + k as f32 * ds;
-                if start >= t1 {
-                    break;
-                }
-                let len = ds.min(t1 - start);
-                let q = cell.local(p + l * (start + 0.5 * len));
+            for (_, t, len) in segments(t0, t1, ds) {
+                let q = cell.local(p + l * t);
                 tau += PROJECTION_FACTOR * vol.levels[lv].at(q).density * len;
-                k += 1;
             }
         }
         math::exp(-tau)
@@ -471,6 +464,21 @@ impl<'a> Ctx<'a> {
         }
         v
     }
+}
+
+/// A15's segments of `[t0, t1)`: lengths `ds` from `t0`, the last cut at
+/// `t1`; each as `(k, midpoint, length)`, with `start_k = t0 + k·ds`,
+/// `length = min(ds, t1 − start_k)`, `midpoint = start_k + ½·length`, while
+/// `start_k < t1`. Eye rays and shadow rays both walk a box this way, so a
+/// uniform box integrates exactly.
+fn segments(t0: f32, t1: f32, ds: f32) -> impl Iterator<Item = (u32, f32, f32)> {
+    (0u32..)
+        .map(move |k| (k, t0 + k as f32 * ds))
+        .take_while(move |&(_, start)| start < t1)
+        .map(move |(k, start)| {
+            let len = ds.min(t1 - start);
+            (k, start + 0.5 * len, len)
+        })
 }
 
 /// Level of the shadow rays that fill the light cache (8³ for a 32³ volume).
@@ -517,14 +525,7 @@ pub(crate) fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sampl
         let normal_from_volume = cell.inverse.transpose() * Mat3::from_diagonal(vol.size);
         // Segments of length Δs from the entry, the last one cut at the exit;
         // each sampled at its midpoint (A11), so a uniform box integrates exactly.
-        let mut k = 0u32;
-        loop {
-            let start = t0 + k as f32 * ds;
-            if start >= t1 {
-                break;
-            }
-            let len = ds.min(t1 - start);
-            let t = start + 0.5 * len;
+        for (k, t, len) in segments(t0, t1, ds) {
             let level = choose_level(t * ctx.pixel_angle, v0, ctx.vs.level_bias, vol.levels.len());
             let q = cell.local(o + d * t);
             let vx = vol.levels[level as usize].at(q);
@@ -548,7 +549,6 @@ pub(crate) fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sampl
                     level,
                 });
             }
-            k += 1;
         }
     }
     cells.len() as u32
