@@ -32,6 +32,10 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// `!(x > 0.0)` is how sylva refuses NaN together with the out-of-range
+// values (a NaN fails every comparison); the `partial_cmp` form clippy
+// suggests would hide that intent.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 extern crate alloc;
 #[cfg(feature = "std")]

@@ -29,6 +29,9 @@ use crate::stages::{
 use alloc::vec::Vec;
 
 /// A scene built for its technique.
+// One value per render, built once: the size of the largest variant costs
+// nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum BuiltScene {
     /// §1: polygons.

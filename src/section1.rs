@@ -644,7 +644,7 @@ pub enum ShadowMode {
     /// The paper: C1 ∨ C2 ∨ C3 at the one SZ texel (binary mask).
     Sz,
     /// Percentage-closer filtering (Reeves, Salesin, Cook 1987, the paper's
-    /// ref. [16]): C1 ∨ C2 ∨ C3 at each of the `k × k` texels around the
+    /// ref. \[16\]): C1 ∨ C2 ∨ C3 at each of the `k × k` texels around the
     /// projection; the mask is the shadowed fraction (`k` odd).
     Pcf(u32),
     /// Ground truth: a ray from the point toward the sun against every

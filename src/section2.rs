@@ -707,9 +707,9 @@ impl Ctx<'_> {
 
     /// Every needle sample on the segment `o + t·d`, `t ∈ [0, tmax]`, as a V1
     /// sample (§2's weight `T_before·(1 − e^{−γρΔs})` is α-compositing with
-    /// `α = 1 − e^{−γρΔs}`), its colour [`Ctx::shade`]'s diffuse + specular
-    /// + ambient with the light fraction `light(p, box)`; box `b` becomes
-    /// source `first_source + b`.
+    /// `α = 1 − e^{−γρΔs}`), its colour the sum of [`Ctx::shade`]'s
+    /// diffuse, specular and ambient with the light fraction `light(p, box)`;
+    /// box `b` becomes source `first_source + b`.
     pub(crate) fn samples(
         &self,
         o: Vec3,

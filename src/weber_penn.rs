@@ -1,5 +1,5 @@
 //! Trees by species: the parametric model of Weber & Penn, *Creation and
-//! Rendering of Realistic Trees* (SIGGRAPH 1995), the paper's reference [8].
+//! Rendering of Realistic Trees* (SIGGRAPH 1995), the paper's reference \[8\].
 //!
 //! A species is data: a preset file (`src/presets/*.wp`, `key = value` lines)
 //! parsed into one typed [`Species`]. Unknown, missing, duplicated, non-finite

@@ -173,7 +173,7 @@ fn cover(w: [Win; 3], vp: Viewport, col: u32, row: u32) -> Cover {
     if e.iter().any(|&x| x < 0) {
         return Cover::Outside;
     }
-    if e.iter().any(|&x| x == 0) {
+    if e.contains(&0) {
         return Cover::OnEdge;
     }
     let a = area.abs() as f64;

@@ -388,9 +388,9 @@ fn shadow_mask_matches_closed_form_shadow() {
         shadowed > 50 && lit > 1500,
         "shadowed {shadowed}, lit {lit}, in band {banded}"
     );
-    for i in 0..mask.len() {
+    for (i, &m) in mask.iter().enumerate() {
         if id_at(&sc.ids, i) == 0 {
-            assert_eq!(mask[i], 0, "sky pixel {i} shadowed (A6)");
+            assert_eq!(m, 0, "sky pixel {i} shadowed (A6)");
         }
     }
 }
@@ -547,8 +547,8 @@ fn s5_composite_selects_b_exactly_where_shadowed() {
             .map(|_| if rng.next_u32() % 3 == 0 { 255 } else { 0 })
             .collect();
         let f = s5_composite(&a, &b, &mask).unwrap();
-        for i in 0..(w * h) as usize {
-            let want = if mask[i] == 255 {
+        for (i, &m) in mask.iter().enumerate() {
+            let want = if m == 255 {
                 b.pixels()[i]
             } else {
                 a.pixels()[i]

@@ -151,7 +151,7 @@ fn a14_filtering_conserves_area_normal_and_albedo() {
         .sum::<f32>()
         / 8.0;
     assert_relative_eq!(
-        v.levels[1].voxels[((1 * 4) + 3) * 4 + 1].density,
+        v.levels[1].voxels[(4 + 3) * 4 + 1].density,
         child_mean,
         epsilon = 1e-5
     );

@@ -37,7 +37,7 @@ pub fn cast(scene: &Scene, orig: DVec3, dir: DVec3) -> Option<(usize, f64)> {
     for (i, tri) in m.triangles.iter().enumerate() {
         let p = |k: usize| m.positions[tri.v[k] as usize].as_dvec3();
         if let Some(t) = ray_triangle(orig, dir, p(0), p(1), p(2)) {
-            if best.map_or(true, |(_, bt)| t < bt) {
+            if best.is_none_or(|(_, bt)| t < bt) {
                 best = Some((i, t));
             }
         }
