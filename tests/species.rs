@@ -1,4 +1,4 @@
-//! The Weber & Penn generator (src/weber_penn.rs): presets as data, golden
+//! The Weber & Penn generator (src/weber_penn/): presets as data, golden
 //! statistics per preset, one stream per tree, bad presets.
 
 use std::fmt::Write as _;

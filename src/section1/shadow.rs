@@ -1,0 +1,252 @@
+//! The shadow test of §1 (C1–C3, "outside the shadow when any holds"), the
+//! shadow mask in its three modes, and S5's composite.
+
+use super::{id_at, to_u8, Image, ScBuffer, SzBuffer};
+use crate::error::Error;
+use crate::gl;
+use crate::math;
+use crate::raycast::{ray_triangle, Candidates};
+use crate::scene::Scene;
+use alloc::vec::Vec;
+use glam::Vec3;
+use tiny_skia::{BlendMode, FilterQuality, IntSize, Mask, Pixmap, PixmapPaint, Transform};
+
+/// Paper C1 (§1.2): the point is nearer the sun than what the SZ-buffer holds: `depth1 < depth2`.
+pub fn c1_nearer_than_sz(depth1: f32, depth2: f32) -> bool {
+    depth1 < depth2
+}
+
+/// Paper C2 (§1.2): the SZ-buffer holds the point's own polygon: `IDcolor1 = IDcolor2`.
+pub fn c2_same_idcolor(id1: u32, id2: u32) -> bool {
+    id1 == id2
+}
+
+/// Paper C3 (§1.2): the parallel projection `(x_w, y_w)` falls outside the
+/// `width × height` SZ-buffer (outside `[0, width) × [0, height)`).
+pub fn c3_outside_sz(x_w: f64, y_w: f64, width: u32, height: u32) -> bool {
+    !(x_w >= 0.0 && x_w < width as f64 && y_w >= 0.0 && y_w < height as f64)
+}
+
+/// Paper C3 (§1.2), sylva's reading of "outside the SZ-buffer" in depth
+/// (A3, `spec/decisions.md`): the SZ texel the point projects to holds no
+/// polygon (IDcolor 0, the clear value). Within the SZ view volume C1 already
+/// lights such a point (its depth is nearer than the clear depth 1); the
+/// reading matters for a point beyond the far plane, whose own polygon was
+/// clipped there: nothing the SZ-buffer holds is between it and the sun.
+pub fn c3_empty_sz_texel(id2: u32) -> bool {
+    id2 == 0
+}
+
+/// Which of C1–C3 hold for one SC-buffer point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShadowTest {
+    /// C1 holds.
+    pub c1: bool,
+    /// C2 holds.
+    pub c2: bool,
+    /// C3 holds.
+    pub c3: bool,
+}
+
+/// Paper §1.2 shadow test: evaluate C1–C3 for world point `p` with IDcolor `id1`.
+/// When C3 holds (outside the buffer, [`c3_outside_sz`], or an empty texel,
+/// [`c3_empty_sz_texel`]) there is no polygon to compare with, and C1, C2
+/// are reported false.
+pub fn shadow_test(p: Vec3, id1: u32, sz: &SzBuffer) -> ShadowTest {
+    let (x_w, y_w, z_w) = gl::window_from_clip(sz.clip_from_world * p.extend(1.0), sz.viewport);
+    let vp = sz.viewport;
+    let outside = ShadowTest {
+        c1: false,
+        c2: false,
+        c3: true,
+    };
+    if c3_outside_sz(x_w, y_w, vp.width, vp.height) {
+        return outside;
+    }
+    let i = gl::image_index(math::floor64(x_w) as u32, math::floor64(y_w) as u32, vp);
+    if c3_empty_sz_texel(id_at(&sz.ids, i)) {
+        return outside;
+    }
+    let depth1 = z_w as f32;
+    ShadowTest {
+        c1: c1_nearer_than_sz(depth1, sz.depth[i]),
+        c2: c2_same_idcolor(id1, id_at(&sz.ids, i)),
+        c3: false,
+    }
+}
+
+/// Paper §1.2: a point is outside the shadow when C1, C2 or C3 holds.
+pub fn is_lit(t: ShadowTest) -> bool {
+    t.c1 || t.c2 || t.c3
+}
+
+/// The shadow mask: 255 where the SC-buffer's visible point is in shadow, 0
+/// where it is lit; sky pixels (IDcolor 0) are never shadowed (A6).
+pub fn shadow_mask(sc: &ScBuffer, sz: &SzBuffer) -> Vec<u8> {
+    (0..sc.position.len())
+        .map(|i| {
+            let id1 = id_at(&sc.ids, i);
+            if id1 == 0 || is_lit(shadow_test(sc.position[i], id1, sz)) {
+                0
+            } else {
+                255
+            }
+        })
+        .collect()
+}
+
+/// How the shadow mask is made (setting `shadow-mode`; the ground truth of the speed–accuracy sweeps, and
+/// the accuracy it buys).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShadowMode {
+    /// The paper: C1 ∨ C2 ∨ C3 at the one SZ texel (binary mask).
+    Sz,
+    /// Percentage-closer filtering (Reeves, Salesin, Cook 1987, the paper's
+    /// ref. \[16\]): C1 ∨ C2 ∨ C3 at each of the `k × k` texels around the
+    /// projection; the mask is the shadowed fraction (`k` odd).
+    Pcf(u32),
+    /// Ground truth: a ray from the point toward the sun against every
+    /// triangle (alpha-tested surfaces let it through where clear), through
+    /// a BSP; the point's own triangle is skipped.
+    Exact,
+}
+
+/// The shadow mask by `mode` (for `Sz` the same as [`shadow_mask`]).
+pub fn shadow_mask_with(scene: &Scene, sc: &ScBuffer, sz: &SzBuffer, mode: ShadowMode) -> Vec<u8> {
+    match mode {
+        ShadowMode::Sz => shadow_mask(sc, sz),
+        ShadowMode::Pcf(k) => {
+            let r = (k / 2) as i64;
+            let vp = sz.viewport;
+            (0..sc.position.len())
+                .map(|i| {
+                    let id1 = id_at(&sc.ids, i);
+                    if id1 == 0 {
+                        return 0;
+                    }
+                    let (x_w, y_w, z_w) =
+                        gl::window_from_clip(sz.clip_from_world * sc.position[i].extend(1.0), vp);
+                    let (cx, cy) = (math::floor64(x_w) as i64, math::floor64(y_w) as i64);
+                    let mut shadowed = 0u32;
+                    for dy in -r..=r {
+                        for dx in -r..=r {
+                            let (x, y) = (cx + dx, cy + dy);
+                            let outside = x < 0
+                                || y < 0
+                                || x >= vp.width as i64
+                                || y >= vp.height as i64
+                                || x_w.is_nan();
+                            if outside {
+                                continue; // C3
+                            }
+                            let j = gl::image_index(x as u32, y as u32, vp);
+                            if c3_empty_sz_texel(id_at(&sz.ids, j)) {
+                                continue; // C3
+                            }
+                            if !(c1_nearer_than_sz(z_w as f32, sz.depth[j])
+                                || c2_same_idcolor(id1, id_at(&sz.ids, j)))
+                            {
+                                shadowed += 1;
+                            }
+                        }
+                    }
+                    to_u8(shadowed as f32 / ((2 * r + 1) * (2 * r + 1)) as f32)
+                })
+                .collect()
+        }
+        ShadowMode::Exact => {
+            let m = &scene.mesh;
+            let boxes: Vec<crate::bsp::Aabb> = crate::bsp::Aabb::of_triangles(m);
+            let bsp = crate::bsp::Bsp::build(&boxes);
+            let l = scene.light.to_light;
+            (0..sc.position.len())
+                .map(|i| {
+                    let id1 = id_at(&sc.ids, i);
+                    if id1 == 0 {
+                        return 0;
+                    }
+                    let p = sc.position[i];
+                    let own = (id1 - 1) as usize;
+                    let hit = Candidates::Bsp(&bsp).any(p, l, &mut |t| {
+                        if t == own {
+                            return false;
+                        }
+                        let tri = &m.triangles[t];
+                        let pos = |k: usize| m.positions[tri.v[k] as usize];
+                        let Some((_, u, v)) = ray_triangle(p, l, pos(0), pos(1), pos(2)) else {
+                            return false;
+                        };
+                        let surf = &scene.surfaces[tri.surface as usize];
+                        match surf.texture {
+                            Some(tx) if surf.alpha_test => {
+                                let uv = m.uvs[tri.v[0] as usize] * (1.0 - u - v)
+                                    + m.uvs[tri.v[1] as usize] * u
+                                    + m.uvs[tri.v[2] as usize] * v;
+                                surf.keeps(scene.textures[tx].sample(uv.x, uv.y).w)
+                            }
+                            _ => true,
+                        }
+                    });
+                    if hit {
+                        255
+                    } else {
+                        0
+                    }
+                })
+                .collect()
+        }
+    }
+}
+
+/// Paper S5 (§1.2 step 5, Fig. 5): B drawn over A through the shadow mask with
+/// tiny-skia (`BlendMode::SourceOver` of the opaque B, nearest filtering): a pixel takes B's
+/// colour where the mask is 255 and keeps A's where it is 0.
+pub fn s5_composite(a: &Pixmap, b: &Pixmap, mask: &[u8]) -> Result<Pixmap, Error> {
+    let size = IntSize::from_wh(a.width(), a.height())
+        .ok_or_else(|| Error::Degenerate(alloc::string::String::from("empty image")))?;
+    if b.width() != a.width()
+        || b.height() != a.height()
+        || mask.len() != (a.width() * a.height()) as usize
+    {
+        return Err(Error::Degenerate(alloc::string::String::from(
+            "images A, B and the shadow mask differ in size",
+        )));
+    }
+    let mask = Mask::from_vec(mask.to_vec(), size)
+        .ok_or_else(|| Error::Degenerate(alloc::string::String::from("shadow mask size")))?;
+    let mut out = a.clone();
+    let paint = PixmapPaint {
+        opacity: 1.0,
+        blend_mode: BlendMode::SourceOver,
+        quality: FilterQuality::Nearest,
+    };
+    out.draw_pixmap(0, 0, b.as_ref(), &paint, Transform::identity(), Some(&mask));
+    Ok(out)
+}
+
+/// The float counterpart of [`s5_composite`]: B where the mask is set, else A.
+pub fn composite_float(a: &Image, b: &Image, mask: &[u8]) -> Image {
+    Image {
+        width: a.width,
+        height: a.height,
+        rgb: a
+            .rgb
+            .iter()
+            .zip(&b.rgb)
+            .zip(mask)
+            .map(|((ca, cb), m)| match *m {
+                0 => *ca,
+                255 => *cb,
+                // A soft (PCF) mask blends: B·m + A·(1 − m).
+                m => {
+                    let t = m as f32 / 255.0;
+                    [
+                        ca[0] + (cb[0] - ca[0]) * t,
+                        ca[1] + (cb[1] - ca[1]) * t,
+                        ca[2] + (cb[2] - ca[2]) * t,
+                    ]
+                }
+            })
+            .collect(),
+    }
+}

@@ -1,0 +1,177 @@
+//! Texels (§2.1): voxels of density, tangent and materials over a reference
+//! box, placed in the world as trilinear boxes; `world_from_texel` and its
+//! Newton inverse (A12); the step length of A11.
+
+use crate::bsp::Aabb;
+use alloc::vec::Vec;
+use glam::Vec3;
+
+/// One voxel of a texel (A13: scalar materials; colour is the texel's).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Voxel {
+    /// Density ρ ≥ 0: the fraction of the voxel the needles cover.
+    pub rho: f32,
+    /// Needle tangent `t_T` in reference space, shorter than half the voxel's edge.
+    pub t: Vec3,
+    /// Diffuse reflectance Kd (scalar).
+    pub kd: f32,
+    /// Specular reflectance Ks (scalar).
+    pub ks: f32,
+    /// Ambient reflectance Ka (scalar).
+    pub ka: f32,
+}
+
+/// A texel: `nu × nv × nw` voxels over the reference box `[0, 1]^3`,
+/// u fastest, then v, then w.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TexelGrid {
+    /// Voxels along u.
+    pub nu: u32,
+    /// Voxels along v.
+    pub nv: u32,
+    /// Voxels along w.
+    pub nw: u32,
+    /// The voxels.
+    pub voxels: Vec<Voxel>,
+    /// Needle colour (RGB, linear), multiplying the diffuse and ambient terms.
+    pub color: [f32; 3],
+    /// Specular exponent n of E4.
+    pub shininess: f32,
+}
+
+impl TexelGrid {
+    /// The voxel holding reference point `q` (in `[0, 1]^3`) and its index triple.
+    pub fn voxel_at(&self, q: Vec3) -> (&Voxel, [u32; 3]) {
+        let i = ((q.x * self.nu as f32) as u32).min(self.nu - 1);
+        let j = ((q.y * self.nv as f32) as u32).min(self.nv - 1);
+        let k = ((q.z * self.nw as f32) as u32).min(self.nw - 1);
+        (
+            &self.voxels[((k * self.nv + j) * self.nu + i) as usize],
+            [i, j, k],
+        )
+    }
+
+    /// Reference centre of voxel `[i, j, k]`.
+    pub fn centre(&self, ijk: [u32; 3]) -> Vec3 {
+        Vec3::new(
+            (ijk[0] as f32 + 0.5) / self.nu as f32,
+            (ijk[1] as f32 + 0.5) / self.nv as f32,
+            (ijk[2] as f32 + 0.5) / self.nw as f32,
+        )
+    }
+
+    /// The smallest voxel edge in reference units.
+    pub fn min_edge(&self) -> f32 {
+        1.0 / self.nu.max(self.nv).max(self.nw) as f32
+    }
+}
+
+/// Newton iterations at most when inverting the trilinear map (A12).
+pub const NEWTON_MAX_ITERATIONS: u32 = 12;
+/// Newton stops when every component of its step is below this (reference units).
+pub const NEWTON_TOLERANCE: f32 = 1e-5;
+
+/// A texel placed in the world: the reference box deformed onto 8 corners.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TexelBox {
+    /// Corner `i` is the image of `(i & 1, (i >> 1) & 1, (i >> 2) & 1)`.
+    pub corners: [Vec3; 8],
+    /// Index of its grid in the scene.
+    pub grid: usize,
+}
+
+impl TexelBox {
+    /// `world_from_texel`: the trilinear map of the reference box onto the corners.
+    pub fn world_from_texel(&self, q: Vec3) -> Vec3 {
+        let c = &self.corners;
+        let (u, v, w) = (q.x, q.y, q.z);
+        let x00 = c[0] + (c[1] - c[0]) * u;
+        let x10 = c[2] + (c[3] - c[2]) * u;
+        let x01 = c[4] + (c[5] - c[4]) * u;
+        let x11 = c[6] + (c[7] - c[6]) * u;
+        let y0 = x00 + (x10 - x00) * v;
+        let y1 = x01 + (x11 - x01) * v;
+        y0 + (y1 - y0) * w
+    }
+
+    /// The Jacobian columns `∂world/∂u, ∂world/∂v, ∂world/∂w` at `q`.
+    pub fn jacobian(&self, q: Vec3) -> [Vec3; 3] {
+        let c = &self.corners;
+        let (u, v, w) = (q.x, q.y, q.z);
+        let lerp = |a: Vec3, b: Vec3, t: f32| a + (b - a) * t;
+        let du = lerp(
+            lerp(c[1] - c[0], c[3] - c[2], v),
+            lerp(c[5] - c[4], c[7] - c[6], v),
+            w,
+        );
+        let dv = lerp(
+            lerp(c[2] - c[0], c[3] - c[1], u),
+            lerp(c[6] - c[4], c[7] - c[5], u),
+            w,
+        );
+        let dw = lerp(
+            lerp(c[4] - c[0], c[5] - c[1], u),
+            lerp(c[6] - c[2], c[7] - c[3], u),
+            v,
+        );
+        [du, dv, dw]
+    }
+
+    /// `texel_from_world` (A12): the reference point of world point `p`, by
+    /// Newton's method from `(½, ½, ½)`, at most [`NEWTON_MAX_ITERATIONS`]
+    /// steps, stopping when a step is below [`NEWTON_TOLERANCE`]. `None`
+    /// (outside) when the Jacobian's determinant is not positive (a folded or
+    /// flat box there), when Newton does not converge, or when the point is
+    /// outside `[0, 1]^3`.
+    pub fn texel_from_world(&self, p: Vec3) -> Option<Vec3> {
+        let mut q = Vec3::splat(0.5);
+        for _ in 0..NEWTON_MAX_ITERATIONS {
+            let f = self.world_from_texel(q) - p;
+            let [a, b, c] = self.jacobian(q);
+            let det = a.dot(b.cross(c));
+            if !(det > 0.0) {
+                return None;
+            }
+            // Cramer's rule for J·δ = −f.
+            let rhs = -f;
+            let delta = Vec3::new(
+                rhs.dot(b.cross(c)) / det,
+                a.dot(rhs.cross(c)) / det,
+                a.dot(b.cross(rhs)) / det,
+            );
+            q += delta;
+            if !q.is_finite() {
+                return None;
+            }
+            if delta.abs().max_element() < NEWTON_TOLERANCE {
+                let inside = (0.0..=1.0).contains(&q.x)
+                    && (0.0..=1.0).contains(&q.y)
+                    && (0.0..=1.0).contains(&q.z);
+                return if inside { Some(q) } else { None };
+            }
+        }
+        None
+    }
+
+    /// The box's axis-aligned bounds.
+    pub fn aabb(&self) -> Aabb {
+        Aabb::of(&self.corners)
+    }
+
+    /// A11: the smallest world voxel edge of the box, the minimum over its 12
+    /// edges of the edge's length divided by the grid's voxel count along
+    /// that edge's axis (u-edges: corners 0–1, 2–3, 4–5, 6–7 over `nu`;
+    /// v-edges: 0–2, 1–3, 4–6, 5–7 over `nv`; w-edges: 0–4, 1–5, 2–6, 3–7
+    /// over `nw`), taken in that order. `Δs = step × this` on every ray.
+    pub fn smallest_voxel_edge(&self, grid: &TexelGrid) -> f32 {
+        let c = &self.corners;
+        let mut e = f32::INFINITY;
+        for (axis, n) in [grid.nu, grid.nv, grid.nw].into_iter().enumerate() {
+            let bit = 1 << axis;
+            for i in (0..8).filter(|i| i & bit == 0) {
+                e = e.min((c[i | bit] - c[i]).length() / n as f32);
+            }
+        }
+        e
+    }
+}

@@ -1,0 +1,92 @@
+//! Meshing: tapered generalized cylinders and leaf quads, by level of detail.
+
+use super::*;
+use crate::math;
+use crate::scene::Mesh;
+use alloc::vec::Vec;
+use core::f32::consts::PI;
+use glam::{Vec2, Vec3};
+
+/// The four corners of a leaf: base−, base+, tip+, tip− (uv (0,0), (1,0), (1,1), (0,1)).
+pub fn leaf_corners(l: &Leaf) -> [Vec3; 4] {
+    let side = l.normal.cross(l.axis) * (l.width * 0.5);
+    let tip = l.base + l.axis * l.length;
+    [l.base - side, l.base + side, tip + side, tip - side]
+}
+
+/// Append a tree's triangles: stems as tapered generalized cylinders
+/// (`detail.sides` per level, rings at the skeleton's points, a parallel-
+/// transported frame, uv `u` around and `v` along in units of the base
+/// circumference), then leaves as quads of two triangles.
+pub fn mesh_tree(tree: &Tree, detail: &Detail, mesh: &mut Mesh, bark: u16, leaf: u16) {
+    mesh_stems(tree, detail, mesh, bark, MAX_LEVELS as u32);
+    mesh_leaves(tree, mesh, leaf);
+}
+
+/// Append the stems of level `< max_level` only (§2 draws twigs as texels).
+pub fn mesh_stems(tree: &Tree, detail: &Detail, mesh: &mut Mesh, bark: u16, max_level: u32) {
+    for stem in tree.stems.iter().filter(|s| s.level < max_level) {
+        let sides = detail.sides[stem.level as usize].max(3);
+        let first = mesh.positions.len() as u32;
+        let circumference = 2.0 * PI * stem.radii[0].max(1e-6);
+        let mut x = perpendicular((stem.points[1] - stem.points[0]).normalize_or_zero());
+        let mut along = 0.0;
+        for (i, p) in stem.points.iter().enumerate() {
+            let d = if i + 1 < stem.points.len() {
+                stem.points[i + 1] - *p
+            } else {
+                *p - stem.points[i - 1]
+            }
+            .normalize_or_zero();
+            x = orthonormal(x, d);
+            let y = d.cross(x);
+            if i > 0 {
+                along += (*p - stem.points[i - 1]).length();
+            }
+            for k in 0..=sides {
+                let a = 2.0 * PI * k as f32 / sides as f32;
+                let n = x * math::cos(a) + y * math::sin(a);
+                mesh.vertex(
+                    *p + n * stem.radii[i],
+                    n,
+                    Vec2::new(k as f32 / sides as f32, along / circumference),
+                );
+            }
+        }
+        let row = sides + 1;
+        for i in 0..stem.points.len() as u32 - 1 {
+            for k in 0..sides {
+                let a = first + i * row + k;
+                let (b, c, d) = (a + 1, a + row, a + row + 1);
+                mesh.triangle(a, b, d, bark);
+                mesh.triangle(a, d, c, bark);
+            }
+        }
+    }
+}
+
+/// Append the leaves as quads of two triangles.
+pub fn mesh_leaves(tree: &Tree, mesh: &mut Mesh, leaf: u16) {
+    for l in &tree.leaves {
+        let c = leaf_corners(l);
+        let uv = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
+        let v: Vec<u32> = (0..4).map(|k| mesh.vertex(c[k], l.normal, uv[k])).collect();
+        mesh.triangle(v[0], v[1], v[2], leaf);
+        mesh.triangle(v[0], v[2], v[3], leaf);
+    }
+}
+
+/// Triangles [`mesh_tree`] will make for `tree`.
+pub fn triangle_count(tree: &Tree, detail: &Detail) -> usize {
+    let stems: usize = tree
+        .stems
+        .iter()
+        .map(|s| 2 * detail.sides[s.level as usize].max(3) as usize * (s.points.len() - 1))
+        .sum();
+    stems + 2 * tree.leaves.len()
+}
