@@ -83,12 +83,29 @@ fn f32_out(x: f32) -> String {
     format!("{{\"value\": {}, \"bits\": {}}}", num(x), bits(x))
 }
 
-/// Every vector file: `(file name, JSON text)`, in a fixed order.
+/// Every vector file: `(file name, JSON text)`, in a fixed order. The
+/// families draw their random cases from one stream, in this order.
 pub fn all() -> Vec<(String, String)> {
     let mut files: Vec<(&str, File)> = Vec::new();
     let mut rng = Pcg32::new(streams::VECTORS_SEED, streams::VECTORS);
+    family_pcg32(&mut files);
+    family_idcolor(&mut files);
+    family_c1_c3(&mut files);
+    family_e1(&mut files, &mut rng);
+    family_e2(&mut files, &mut rng);
+    family_e3_e4(&mut files, &mut rng);
+    family_e5_e7(&mut files, &mut rng);
+    family_t1_trilinear(&mut files, &mut rng);
+    family_v1_sort(&mut files, &mut rng);
+    family_gl_lighting(&mut files);
+    files
+        .into_iter()
+        .map(|(n, f)| (n.to_string(), f.render()))
+        .collect()
+}
 
-    // PCG32.
+/// The vectors of PCG32
+fn family_pcg32(files: &mut Vec<(&'static str, File)>) {
     let mut f = File {
         item: "determinism: PCG32",
         function: "rng::Pcg32::new(initstate, initseq).next_u32()",
@@ -106,8 +123,10 @@ pub fn all() -> Vec<(String, String)> {
         ));
     }
     files.push(("pcg32.json", f));
+}
 
-    // IDcolor (A1).
+/// The vectors of IDcolor (A1)
+fn family_idcolor(files: &mut Vec<(&'static str, File)>) {
     let mut f = File {
         item: "A1",
         function: "section1::idcolor_from_index",
@@ -135,8 +154,10 @@ pub fn all() -> Vec<(String, String)> {
             .push((format!("index {i}"), format!("\"index\": {i}"), out));
     }
     files.push(("idcolor.json", f));
+}
 
-    // C1–C3.
+/// The vectors of C1–C3
+fn family_c1_c3(files: &mut Vec<(&'static str, File)>) {
     let mut f = File {
         item: "C1",
         function: "section1::c1_nearer_than_sz",
@@ -217,8 +238,10 @@ pub fn all() -> Vec<(String, String)> {
         ));
     }
     files.push(("c3-empty.json", f));
+}
 
-    // E1.
+/// The vectors of E1
+fn family_e1(files: &mut Vec<(&'static str, File)>, rng: &mut Pcg32) {
     let mut f = File {
         item: "E1",
         function: "section2::e1_transparency",
@@ -250,8 +273,10 @@ pub fn all() -> Vec<(String, String)> {
     let rs: Vec<f32> = (0..6).map(|_| rng.range(0.0, 1.0)).collect();
     e1("seeded", 3.0, &rs);
     files.push(("e1.json", f));
+}
 
-    // E2.
+/// The vectors of E2
+fn family_e2(files: &mut Vec<(&'static str, File)>, rng: &mut Pcg32) {
     let mut f = File {
         item: "E2",
         function: "section2::e2_kajiya_brightness",
@@ -288,8 +313,10 @@ pub fn all() -> Vec<(String, String)> {
         ));
     }
     files.push(("e2.json", f));
+}
 
-    // E3, E4.
+/// The vectors of E3, E4
+fn family_e3_e4(files: &mut Vec<(&'static str, File)>, rng: &mut Pcg32) {
     let at = |deg: f32| {
         Vec3::new(
             crate::math::cos(crate::math::radians(deg)),
@@ -366,8 +393,10 @@ pub fn all() -> Vec<(String, String)> {
         ));
     }
     files.push(("e4.json", f));
+}
 
-    // E5, E6, E7.
+/// The vectors of E5, E6, E7
+fn family_e5_e7(files: &mut Vec<(&'static str, File)>, rng: &mut Pcg32) {
     let mut f = File {
         item: "E5",
         function: "section2::e5_brightness",
@@ -453,8 +482,10 @@ pub fn all() -> Vec<(String, String)> {
         f32_out(e7_light_reaching(1.0, 3.0, &[], &[])),
     ));
     files.push(("e7.json", f));
+}
 
-    // T1 and the trilinear map (A12).
+/// The vectors of T1 and the trilinear map (A12)
+fn family_t1_trilinear(files: &mut Vec<(&'static str, File)>, rng: &mut Pcg32) {
     let b = crate::scenes::twig_box(
         Vec3::new(-0.4, 1.0, 0.1),
         Vec3::new(0.5, 1.3, -0.2),
@@ -534,8 +565,10 @@ pub fn all() -> Vec<(String, String)> {
         folded.texel_from_world(p).map_or(String::from("null"), v3),
     ));
     files.push(("trilinear.json", f));
+}
 
-    // V1 sort (A15).
+/// The vectors of V1 sort (A15)
+fn family_v1_sort(files: &mut Vec<(&'static str, File)>, rng: &mut Pcg32) {
     let mut f = File {
         item: "V1",
         function: "section3::v1_sort",
@@ -568,8 +601,10 @@ pub fn all() -> Vec<(String, String)> {
         format!("[{}]", order.join(", ")),
     ));
     files.push(("v1_sort.json", f));
+}
 
-    // GL 1.1 lighting.
+/// The vectors of GL 1.1 lighting
+fn family_gl_lighting(files: &mut Vec<(&'static str, File)>) {
     let mut f = File { item: "A4, A5", function: "lighting::gl_vertex_color", formula: "GL 1.1 2.13.1, one directional light, local viewer off, 0^0 = 1, clamp to [0, 1]; AmbientOnly drops the light's diffuse and specular", tolerance: "{\"kind\": \"absolute\", \"value\": 1e-6}", cases: Vec::new() };
     let m = Material {
         ambient: Vec4::new(0.2, 0.3, 0.4, 1.0),
@@ -604,9 +639,4 @@ pub fn all() -> Vec<(String, String)> {
         ));
     }
     files.push(("gl_lighting.json", f));
-
-    files
-        .into_iter()
-        .map(|(n, f)| (n.to_string(), f.render()))
-        .collect()
 }
