@@ -66,12 +66,67 @@ pub struct VolumeTexture {
     pub species: String,
 }
 
-/// Accumulated area, normal and albedo while filtering.
-#[derive(Clone, Copy, Default)]
-struct Acc {
-    area: f32,
-    normal: Vec3,
-    albedo: Vec3,
+/// A14: a voxel's accumulated leaf and bark area (m²), area × normal and
+/// area × albedo, while filtering and between levels.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AreaSums {
+    /// Area in the voxel.
+    pub area: f32,
+    /// Σ area × normal.
+    pub normal: Vec3,
+    /// Σ area × albedo.
+    pub albedo: Vec3,
+}
+
+impl AreaSums {
+    /// The voxel these sums make in a cell of volume `vol` (m³):
+    /// `density = area/vol`, normal and albedo the area-weighted means;
+    /// empty where the area is 0.
+    pub fn voxel(&self, vol: f32) -> VolumeVoxel {
+        if self.area > 0.0 {
+            VolumeVoxel {
+                density: self.area / vol,
+                normal: self.normal / self.area,
+                albedo: self.albedo / self.area,
+            }
+        } else {
+            VolumeVoxel::default()
+        }
+    }
+}
+
+/// A14's multiscale levels above the finest: from the finest level's sums
+/// (`n³` voxels of volume `cell_volume`), level k+1 from level k by 2×2×2
+/// children, areas adding (density averages), normals and albedo merging
+/// area-weighted, down to one voxel.
+pub fn coarser_levels(finest: Vec<AreaSums>, n: u32, cell_volume: f32) -> Vec<VolumeLevel> {
+    let mut levels = Vec::new();
+    let mut cur = finest;
+    let mut cn = n;
+    let mut vol = cell_volume;
+    while cn > 1 {
+        let nn = cn / 2;
+        let mut next = alloc::vec![AreaSums::default(); (nn * nn * nn) as usize];
+        for z in 0..cn {
+            for y in 0..cn {
+                for x in 0..cn {
+                    let a = cur[((z * cn + y) * cn + x) as usize];
+                    let b = &mut next[(((z / 2) * nn + y / 2) * nn + x / 2) as usize];
+                    b.area += a.area;
+                    b.normal += a.normal;
+                    b.albedo += a.albedo;
+                }
+            }
+        }
+        vol *= 8.0;
+        levels.push(VolumeLevel {
+            n: nn,
+            voxels: next.iter().map(|a| a.voxel(vol)).collect(),
+        });
+        cur = next;
+        cn = nn;
+    }
+    levels
 }
 
 /// Finest-level voxels per edge must be a power of two in this range.
@@ -101,7 +156,7 @@ pub fn filter_volume(
         return Err(Error::Degenerate(String::from("volume box has no extent")));
     }
     let m = &scene.mesh;
-    let mut acc = alloc::vec![Acc::default(); (n * n * n) as usize];
+    let mut acc = alloc::vec![AreaSums::default(); (n * n * n) as usize];
     let voxel = size.max_element() / n as f32;
     for tri in m.triangles.iter().filter(|t| t.surface != skip) {
         let p = tri.v.map(|v| m.positions[v as usize]);
@@ -159,48 +214,11 @@ pub fn filter_volume(
         }
     }
     let cell_volume = (size.x / n as f32) * (size.y / n as f32) * (size.z / n as f32);
-    let finish = |a: &Acc, vol: f32| -> VolumeVoxel {
-        if a.area > 0.0 {
-            VolumeVoxel {
-                density: a.area / vol,
-                normal: a.normal / a.area,
-                albedo: a.albedo / a.area,
-            }
-        } else {
-            VolumeVoxel::default()
-        }
-    };
     let mut levels = alloc::vec![VolumeLevel {
         n,
-        voxels: acc.iter().map(|a| finish(a, cell_volume)).collect()
+        voxels: acc.iter().map(|a| a.voxel(cell_volume)).collect()
     }];
-    // Coarser levels: 2×2×2 children; area adds up (density averages),
-    // normals and albedo merge area-weighted.
-    let mut cur = acc;
-    let mut cn = n;
-    let mut vol = cell_volume;
-    while cn > 1 {
-        let nn = cn / 2;
-        let mut next = alloc::vec![Acc::default(); (nn * nn * nn) as usize];
-        for z in 0..cn {
-            for y in 0..cn {
-                for x in 0..cn {
-                    let a = cur[((z * cn + y) * cn + x) as usize];
-                    let b = &mut next[(((z / 2) * nn + y / 2) * nn + x / 2) as usize];
-                    b.area += a.area;
-                    b.normal += a.normal;
-                    b.albedo += a.albedo;
-                }
-            }
-        }
-        vol *= 8.0;
-        levels.push(VolumeLevel {
-            n: nn,
-            voxels: next.iter().map(|a| finish(a, vol)).collect(),
-        });
-        cur = next;
-        cn = nn;
-    }
+    levels.extend(coarser_levels(acc, n, cell_volume));
     Ok(VolumeTexture {
         levels,
         size,

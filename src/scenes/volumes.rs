@@ -8,7 +8,8 @@ use crate::math;
 use crate::rng::{streams, Pcg32};
 use crate::scene::{Camera, Mesh};
 use crate::section3::{
-    filter_volume, terrain_mesh, Texcell, VolumeLevel, VolumeScene, VolumeTexture, VolumeVoxel,
+    coarser_levels, filter_volume, terrain_mesh, AreaSums, Texcell, VolumeLevel, VolumeScene,
+    VolumeTexture, VolumeVoxel,
 };
 use crate::settings::Settings;
 use crate::weber_penn::{self, Species, PRESETS};
@@ -203,57 +204,25 @@ pub fn volume_check_voxel(q: Vec3, peak: f32, tint: Vec3, wz: f32) -> VolumeVoxe
 /// from level k by 2×2×2 children, areas (density × voxel volume, the voxel
 /// being `size / n`) adding up, normals and albedo merging area-weighted;
 /// down to one voxel. The same sums, in the same order, as
-/// `section3::filter_volume` makes from its filtered areas.
+/// `section3::filter_volume` makes from its filtered areas (both call
+/// `section3::coarser_levels`).
 pub fn volume_levels(level0: VolumeLevel, size: Vec3) -> Vec<VolumeLevel> {
     let n = level0.n;
     let cell_volume = (size.x / n as f32) * (size.y / n as f32) * (size.z / n as f32);
-    // (area, area × normal, area × albedo) per voxel.
-    let mut cur: Vec<(f32, Vec3, Vec3)> = level0
+    let finest: Vec<AreaSums> = level0
         .voxels
         .iter()
         .map(|v| {
             let area = v.density * cell_volume;
-            (area, v.normal * area, v.albedo * area)
+            AreaSums {
+                area,
+                normal: v.normal * area,
+                albedo: v.albedo * area,
+            }
         })
         .collect();
     let mut levels = alloc::vec![level0];
-    let mut cn = n;
-    let mut vol = cell_volume;
-    while cn > 1 {
-        let nn = cn / 2;
-        let mut next = alloc::vec![(0.0f32, Vec3::ZERO, Vec3::ZERO); (nn * nn * nn) as usize];
-        for z in 0..cn {
-            for y in 0..cn {
-                for x in 0..cn {
-                    let a = cur[((z * cn + y) * cn + x) as usize];
-                    let b = &mut next[(((z / 2) * nn + y / 2) * nn + x / 2) as usize];
-                    b.0 += a.0;
-                    b.1 += a.1;
-                    b.2 += a.2;
-                }
-            }
-        }
-        vol *= 8.0;
-        levels.push(VolumeLevel {
-            n: nn,
-            voxels: next
-                .iter()
-                .map(|&(area, normal, albedo)| {
-                    if area > 0.0 {
-                        VolumeVoxel {
-                            density: area / vol,
-                            normal: normal / area,
-                            albedo: albedo / area,
-                        }
-                    } else {
-                        VolumeVoxel::default()
-                    }
-                })
-                .collect(),
-        });
-        cur = next;
-        cn = nn;
-    }
+    levels.extend(coarser_levels(finest, n, cell_volume));
     levels
 }
 
