@@ -325,7 +325,9 @@ pub struct VolumeSettings {
     pub light_grid: u32,
 }
 
-pub(crate) struct Ctx<'a> {
+/// A §3 scene ready for rays: its BSP, settings, pixel footprint and light
+/// cache. The landscape gathers its volumes through this interface.
+pub struct Ctx<'a> {
     scene: &'a VolumeScene,
     bsp: Bsp,
     n_tris: usize,
@@ -350,7 +352,7 @@ pub fn choose_level(f: f32, v0: f32, bias: f32, levels: usize) -> u32 {
 
 impl<'a> Ctx<'a> {
     /// A context without its light cache (fill it with [`Ctx::fill_light`]).
-    pub(crate) fn new(scene: &'a VolumeScene, vs: VolumeSettings, pixel_angle: f32) -> Ctx<'a> {
+    pub fn new(scene: &'a VolumeScene, vs: VolumeSettings, pixel_angle: f32) -> Ctx<'a> {
         let m = &scene.polygons.mesh;
         let mut boxes: Vec<Aabb> = Aabb::of_triangles(m);
         boxes.extend(scene.cells.iter().map(|c| c.aabb()));
@@ -366,7 +368,7 @@ impl<'a> Ctx<'a> {
     }
 
     /// Fill every cell's light cache with `f` at its `g³` points `(i + ½)/g`.
-    pub(crate) fn fill_light(&mut self, f: &dyn Fn(Vec3) -> f32) {
+    pub fn fill_light(&mut self, f: &dyn Fn(Vec3) -> f32) {
         let g = self.vs.light_grid;
         let light = self
             .scene
@@ -433,7 +435,7 @@ impl<'a> Ctx<'a> {
     /// one voxel edge from the entry, the last cut at the exit, each sampled
     /// at its midpoint with its own length, so a uniform box integrates
     /// exactly.
-    pub(crate) fn sun_transmittance(&self, p: Vec3, level: u32) -> f32 {
+    pub fn sun_transmittance(&self, p: Vec3, level: u32) -> f32 {
         let l = self.to_light;
         if self.terrain_hit(p, l).is_some() {
             return 0.0;
@@ -520,7 +522,7 @@ pub struct VolumePixel {
 }
 
 /// Gather the V1 samples of an eye ray (unsorted, in box order).
-pub(crate) fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sample>) -> u32 {
+pub fn gather(ctx: &Ctx, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<Sample>) -> u32 {
     let light = &ctx.scene.polygons.light;
     let sun = light.sun_rgb();
     let amb = light.ambient_rgb();

@@ -544,7 +544,13 @@ fn s5_composite_selects_b_exactly_where_shadowed() {
         let a = random_pixmap(w, h, &mut rng);
         let b = random_pixmap(w, h, &mut rng);
         let mask: Vec<u8> = (0..w * h)
-            .map(|_| if rng.next_u32() % 3 == 0 { 255 } else { 0 })
+            .map(|_| {
+                if rng.next_u32().is_multiple_of(3) {
+                    255
+                } else {
+                    0
+                }
+            })
             .collect();
         let f = s5_composite(&a, &b, &mask).unwrap();
         for (i, &m) in mask.iter().enumerate() {

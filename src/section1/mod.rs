@@ -311,7 +311,7 @@ pub fn s1_sz_buffer(scene: &Scene, size: u32) -> Result<SzBuffer, Error> {
 }
 
 /// S1 for a scene already validated.
-pub(crate) fn sz_pass(scene: &Scene, size: u32, ws: &mut Workspace) -> Result<SzBuffer, Error> {
+pub fn sz_pass(scene: &Scene, size: u32, ws: &mut Workspace) -> Result<SzBuffer, Error> {
     sz_pass_with(scene, size, ws, light_clip_from_world(scene))
 }
 
@@ -376,7 +376,7 @@ pub fn s2_sc_buffer(scene: &Scene, vp: Viewport) -> Result<ScBuffer, Error> {
 }
 
 /// S2 for a scene already validated.
-pub(crate) fn sc_pass(scene: &Scene, vp: Viewport, ws: &mut Workspace) -> Result<ScBuffer, Error> {
+pub fn sc_pass(scene: &Scene, vp: Viewport, ws: &mut Workspace) -> Result<ScBuffer, Error> {
     let clip_from_world = scene
         .camera
         .clip_from_world(vp.width as f32 / vp.height as f32);
@@ -451,7 +451,7 @@ pub fn render_lit(scene: &Scene, vp: Viewport, terms: Terms) -> Result<Image, Er
 }
 
 /// S3/S4 for a scene already validated.
-pub(crate) fn lit_pass(scene: &Scene, vp: Viewport, terms: Terms, ws: &mut Workspace) -> Image {
+pub fn lit_pass(scene: &Scene, vp: Viewport, terms: Terms, ws: &mut Workspace) -> Image {
     let clip_from_world = scene
         .camera
         .clip_from_world(vp.width as f32 / vp.height as f32);

@@ -116,7 +116,9 @@ pub struct RaySums {
     pub rho_sum: f32,
 }
 
-pub(crate) struct Ctx<'a> {
+/// A §2 scene ready for rays: its BSP, smallest voxel edges and march
+/// settings. The landscape samples its texels through this interface.
+pub struct Ctx<'a> {
     scene: &'a TexelScene,
     accel: Accel,
     ms: MarchSettings,
@@ -150,7 +152,8 @@ impl<'a> Ctx<'a> {
     }
 
     /// Texel boxes whose bounds the segment `[0, tmax]` crosses, by index, with their `[t0, t1]`.
-    pub(crate) fn new(scene: &'a TexelScene, ms: MarchSettings) -> Ctx<'a> {
+    /// Build the acceleration structures of `scene` for `ms`.
+    pub fn new(scene: &'a TexelScene, ms: MarchSettings) -> Ctx<'a> {
         Ctx {
             scene,
             accel: Accel::new(scene, ms.bsp),
@@ -192,7 +195,7 @@ impl<'a> Ctx<'a> {
     /// Optical depth `γ Σ ρ Δs_l` along the light ray from `p` (A10): through
     /// the rest of its own box `own` (from p) and through every other box it
     /// crosses (whole segments), samples at the segment midpoints (A11).
-    pub(crate) fn light_optical_depth(&self, p: Vec3, own: Option<usize>) -> f32 {
+    pub fn light_optical_depth(&self, p: Vec3, own: Option<usize>) -> f32 {
         let l = self.to_light;
         let mut sum = 0.0;
         for (b, t0, t1) in self.boxes_on(p, l, f32::INFINITY) {
@@ -315,10 +318,10 @@ impl Ctx<'_> {
 
     /// Every needle sample on the segment `o + t·d`, `t ∈ [0, tmax]`, as a V1
     /// sample (§2's weight `T_before·(1 − e^{−γρΔs})` is α-compositing with
-    /// `α = 1 − e^{−γρΔs}`), its colour the sum of [`Ctx::shade`]'s
+    /// `α = 1 − e^{−γρΔs}`), its colour the sum of `Ctx::shade`'s
     /// diffuse, specular and ambient with the light fraction `light(p, box)`;
     /// box `b` becomes source `first_source + b`.
-    pub(crate) fn samples(
+    pub fn samples(
         &self,
         o: Vec3,
         d: Vec3,
