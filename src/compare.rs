@@ -314,3 +314,189 @@ pub fn write_mask(path: &Path, width: u32, height: u32, pass: &[bool]) -> Result
     )
     .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
 }
+
+/// One stage's verdict in [`check`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageVerdict {
+    /// The stage.
+    pub stage: String,
+    /// The method's name as the manifest writes it.
+    pub method: String,
+    /// The threshold it compares within.
+    pub threshold: f64,
+    /// The failing pixels it allows (`"1%"`, `"0"` …).
+    pub max_failing: String,
+    /// The comparison's report.
+    pub report: Report,
+    /// Whether the stage passes.
+    pub pass: bool,
+    /// The pixel `(x, y)` (top row 0) with the largest raw difference in any
+    /// channel, that channel, and the reference's and the candidate's values.
+    pub worst: Option<(u32, u32, u8, f32, f32)>,
+}
+
+/// An override of a stage's recommended comparison (`--stage NAME --method M`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Override {
+    /// The stage.
+    pub stage: String,
+    /// `exact`, `threshold`, `ulp`, `position` or `fuzzy`.
+    pub method: String,
+    /// Threshold (for threshold, position, fuzzy).
+    pub threshold: f64,
+    /// ULPs (for ulp), radius (for position, fuzzy).
+    pub param: u32,
+    /// Failing pixels allowed.
+    pub max_failing: String,
+}
+
+/// The method of a name and its parameter (ULPs or radius).
+pub fn method_named(name: &str, param: u32) -> Result<Method, Error> {
+    Ok(match name {
+        "exact" => Method::Exact,
+        "threshold" => Method::Threshold,
+        "ulp" => Method::Ulp(param),
+        "position" => Method::Position(param),
+        "fuzzy" => Method::Fuzzy(param),
+        other => {
+            return Err(Error::Io(format!(
+                "unknown method '{other}' (exact, threshold, ulp, position, fuzzy)"
+            )))
+        }
+    })
+}
+
+fn manifest_stages(dir: &Path) -> Result<Vec<serde_json::Value>, Error> {
+    let path = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| Error::Io(format!("{}: {e}", path.display())))?;
+    v.get("stages")
+        .and_then(|s| s.as_array())
+        .cloned()
+        .ok_or_else(|| Error::Io(format!("{}: no \"stages\" list", path.display())))
+}
+
+fn field<'a>(
+    stage: &'a serde_json::Value,
+    key: &str,
+    dir: &Path,
+) -> Result<&'a serde_json::Value, Error> {
+    stage.get(key).ok_or_else(|| {
+        Error::Io(format!(
+            "{}: a stage has no \"{key}\"",
+            dir.join("manifest.json").display()
+        ))
+    })
+}
+
+/// Check a whole render: every stage of the reference render in `reference`
+/// (a folder with `manifest.json`, as `sylva render` writes it) against the
+/// stage of the same name in `candidate`, by the comparison the reference's
+/// manifest recommends for it (`"compare"`: method, threshold, max failing;
+/// position and fuzzy with radius 1), or by an [`Override`] for that stage.
+/// A stage the candidate lacks, or whose size or type differs, is an error
+/// (bad input), not a failing stage.
+pub fn check(
+    reference: &Path,
+    candidate: &Path,
+    overrides: &[Override],
+) -> Result<Vec<StageVerdict>, Error> {
+    let refs = manifest_stages(reference)?;
+    let cands = manifest_stages(candidate)?;
+    for o in overrides {
+        if !refs
+            .iter()
+            .any(|s| s.get("name").and_then(|n| n.as_str()) == Some(&o.stage))
+        {
+            return Err(Error::Io(format!(
+                "--stage {}: the reference has no such stage",
+                o.stage
+            )));
+        }
+    }
+    let mut out = Vec::new();
+    for rs in &refs {
+        let name = field(rs, "name", reference)?
+            .as_str()
+            .unwrap_or("")
+            .to_string();
+        let cs = cands
+            .iter()
+            .find(|c| c.get("name").and_then(|n| n.as_str()) == Some(name.as_str()))
+            .ok_or_else(|| Error::Io(format!("the candidate has no stage '{name}'")))?;
+        let file = |s: &serde_json::Value, dir: &Path| -> Result<std::path::PathBuf, Error> {
+            Ok(dir.join(field(s, "data", dir)?.as_str().unwrap_or("")))
+        };
+        let r = read_picture(&file(rs, reference)?)?;
+        let c = read_picture(&file(cs, candidate)?)?;
+        if (r.width, r.height, r.channels, r.float) != (c.width, c.height, c.channels, c.float) {
+            return Err(Error::Io(format!(
+                "stage '{name}': reference {}x{}x{} {}, candidate {}x{}x{} {}",
+                r.width,
+                r.height,
+                r.channels,
+                if r.float { "f32" } else { "u8" },
+                c.width,
+                c.height,
+                c.channels,
+                if c.float { "f32" } else { "u8" }
+            )));
+        }
+        let (method, threshold, param, max_failing) =
+            match overrides.iter().find(|o| o.stage == name) {
+                Some(o) => (
+                    o.method.clone(),
+                    o.threshold,
+                    o.param,
+                    o.max_failing.clone(),
+                ),
+                None => {
+                    let cmp = field(rs, "compare", reference)?;
+                    (
+                        cmp.get("method")
+                            .and_then(|m| m.as_str())
+                            .unwrap_or("exact")
+                            .to_string(),
+                        cmp.get("threshold").and_then(|t| t.as_f64()).unwrap_or(0.0),
+                        1,
+                        cmp.get("max_failing")
+                            .and_then(|m| m.as_str())
+                            .unwrap_or("0")
+                            .to_string(),
+                    )
+                }
+            };
+        let m = method_named(&method, param)?;
+        let report = compare(&r, &c, m, threshold)?;
+        let pass = MaxFailing::parse(&max_failing)?.allows(report.failing, report.pixels);
+        let mut worst: Option<(u32, u32, u8, f32, f32)> = None;
+        let mut worst_d = -1.0f64;
+        let ch = r.channels as usize;
+        for (i, (a, b)) in r.data.iter().zip(&c.data).enumerate() {
+            let d = if a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()) {
+                0.0
+            } else if a.is_nan() || b.is_nan() {
+                f64::INFINITY
+            } else {
+                (*a as f64 - *b as f64).abs()
+            };
+            if d > worst_d && d > 0.0 {
+                worst_d = d;
+                let px = (i / ch) as u32;
+                worst = Some((px % r.width, px / r.width, (i % ch) as u8, *a, *b));
+            }
+        }
+        out.push(StageVerdict {
+            stage: name,
+            method,
+            threshold,
+            max_failing,
+            report,
+            pass,
+            worst,
+        });
+    }
+    Ok(out)
+}

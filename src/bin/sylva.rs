@@ -21,6 +21,8 @@ const USAGE: &str = "usage:
   sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...
   sylva compare REFERENCE CANDIDATE [--method exact|threshold|ulp|position|fuzzy]
         [--threshold T] [--max-failing N|P%] [--ulps N] [--radius R] [--mask FILE.png]
+  sylva check REFERENCE_DIR CANDIDATE_DIR [--json]
+        [--stage NAME --method M [--threshold T] [--radius R | --ulps N] [--max-failing N|P%]]...
   sylva vectors [--out DIR]
   sylva tradeoff (SCENE --knob KNOB [--values a,b,c] | --all) [--out DIR] [--set KEY=VALUE]...";
 
@@ -487,6 +489,138 @@ fn settings_cmd(args: &[String]) -> Result<(), Usage> {
     Ok(())
 }
 
+/// `sylva check`: every stage of a reference render against a candidate's by
+/// the recommended comparisons of the reference's manifest (or `--stage`
+/// overrides); exit 0 all pass, 1 a stage fails (as `Ok(false)`), 2 bad input.
+fn check_cmd(args: &[String]) -> Result<bool, Usage> {
+    use sylva::compare::{check, Override};
+    let mut dirs = Vec::new();
+    let mut json = false;
+    let mut overrides: Vec<Override> = Vec::new();
+    let mut i = 0;
+    let value = |i: usize, flag: &str| -> Result<String, Usage> {
+        args.get(i + 1)
+            .cloned()
+            .ok_or_else(|| Usage(format!("{flag} needs a value")))
+    };
+    let current = |o: &mut Vec<Override>, flag: &str| -> Result<usize, Usage> {
+        if o.is_empty() {
+            return Err(Usage(format!("{flag} must follow --stage NAME")));
+        }
+        Ok(o.len() - 1)
+    };
+    while i < args.len() {
+        let a = args[i].as_str();
+        match a {
+            "--json" => json = true,
+            "--stage" => {
+                overrides.push(Override {
+                    stage: value(i, a)?,
+                    method: String::new(),
+                    threshold: 0.0,
+                    param: 1,
+                    max_failing: String::from("0"),
+                });
+                i += 1;
+            }
+            "--method" | "--threshold" | "--radius" | "--ulps" | "--max-failing" => {
+                let k = current(&mut overrides, a)?;
+                let v = value(i, a)?;
+                let o = &mut overrides[k];
+                match a {
+                    "--method" => o.method = v,
+                    "--max-failing" => {
+                        sylva::compare::MaxFailing::parse(&v)?;
+                        o.max_failing = v
+                    }
+                    "--threshold" => {
+                        o.threshold = v
+                            .parse::<f64>()
+                            .ok()
+                            .filter(|x| x.is_finite() && *x >= 0.0)
+                            .ok_or_else(|| Usage(format!("{a}: '{v}' is not a number ≥ 0")))?
+                    }
+                    _ => {
+                        o.param = v
+                            .parse::<u32>()
+                            .map_err(|_| Usage(format!("{a}: '{v}' is not a whole number ≥ 0")))?
+                    }
+                }
+                i += 1;
+            }
+            _ if a.starts_with('-') => return Err(Usage(format!("unknown option '{a}'"))),
+            _ => dirs.push(PathBuf::from(a)),
+        }
+        i += 1;
+    }
+    if dirs.len() != 2 {
+        return Err(Usage(String::from(
+            "check wants exactly two render folders: REFERENCE_DIR CANDIDATE_DIR",
+        )));
+    }
+    if let Some(o) = overrides.iter().find(|o| o.method.is_empty()) {
+        return Err(Usage(format!("--stage {} needs --method", o.stage)));
+    }
+    for o in &overrides {
+        sylva::compare::method_named(&o.method, o.param)?;
+    }
+    let verdicts = check(&dirs[0], &dirs[1], &overrides)?;
+    let all = verdicts.iter().all(|v| v.pass);
+    if json {
+        let rows: Vec<serde_json::Value> = verdicts
+            .iter()
+            .map(|v| {
+                serde_json::json!({
+                    "stage": v.stage,
+                    "method": v.method,
+                    "threshold": v.threshold,
+                    "max_failing": v.max_failing,
+                    "failing": v.report.failing,
+                    "pixels": v.report.pixels,
+                    "pass": v.pass,
+                    "worst": v.worst.map(|(x, y, c, a, b)| serde_json::json!({
+                        "x": x, "y": y, "channel": c,
+                        "reference": sylva::json::F32(a),
+                        "candidate": sylva::json::F32(b)
+                    })),
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({"pass": all, "stages": rows}))
+                .unwrap_or_default()
+        );
+    } else {
+        println!(
+            "{:<16} {:<9} {:>10} {:>8} {:>16}  {:<6} worst pixel (x, y, channel: reference → candidate)",
+            "stage", "method", "threshold", "allowed", "failing", "result"
+        );
+        for v in &verdicts {
+            let failing = format!(
+                "{} ({:.2}%)",
+                v.report.failing,
+                100.0 * v.report.failing as f64 / v.report.pixels.max(1) as f64
+            );
+            let worst = match v.worst {
+                Some((x, y, c, a, b)) => format!("({x}, {y}, {c}: {a} → {b})"),
+                None => String::from("identical"),
+            };
+            println!(
+                "{:<16} {:<9} {:>10} {:>8} {:>16}  {:<6} {worst}",
+                v.stage,
+                v.method,
+                v.threshold,
+                v.max_failing,
+                failing,
+                if v.pass { "pass" } else { "FAIL" }
+            );
+        }
+        println!("{}", if all { "PASS" } else { "FAIL" });
+    }
+    Ok(all)
+}
+
 fn run(args: &[String]) -> Result<(), Usage> {
     match args.first().map(String::as_str) {
         Some("scenes") if args.len() == 1 => {
@@ -536,8 +670,13 @@ fn run(args: &[String]) -> Result<(), Usage> {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.first().map(String::as_str) == Some("compare") {
-        return match compare(&args[1..]) {
+    let verdict = match args.first().map(String::as_str) {
+        Some("compare") => Some(compare(&args[1..])),
+        Some("check") => Some(check_cmd(&args[1..])),
+        _ => None,
+    };
+    if let Some(verdict) = verdict {
+        return match verdict {
             Ok(true) => ExitCode::SUCCESS,
             Ok(false) => ExitCode::from(1),
             Err(Usage(msg)) => {

@@ -1,0 +1,190 @@
+//! `sylva check`: a whole render against a candidate, stage by stage, by
+//! the reference manifest's recommended comparisons. Each case perturbs a
+//! copy of a real render by hand and states the verdict the comparison's
+//! definition gives (`spec/oracle.md`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use sylva::output::{decode_pfm, encode_pfm};
+
+fn sylva(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sylva"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sylva-check-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Render `scene` small into `dir`, return the render folder.
+fn render(dir: &Path, scene: &str, extra: &[&str]) -> PathBuf {
+    let out = dir.to_str().unwrap();
+    let mut args = vec![
+        "render", scene, "--out", out, "--width", "40", "--height", "30",
+    ];
+    args.extend_from_slice(extra);
+    let o = sylva(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    dir.join(scene)
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
+
+/// Edit a PFM in place: `f(width, height, channels, data)`, data bottom row
+/// first as the file stores it.
+fn edit_pfm(path: &Path, f: impl FnOnce(u32, u32, u8, &mut Vec<f32>)) {
+    let (w, h, c, mut data) = decode_pfm(&std::fs::read(path).unwrap()).unwrap();
+    // decode_pfm gives top row first; the edit is in those terms.
+    f(w, h, c, &mut data);
+    std::fs::write(path, encode_pfm(w, h, c, &data)).unwrap();
+}
+
+fn check(r: &Path, c: &Path, extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec!["check", r.to_str().unwrap(), c.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let o = sylva(&args);
+    (
+        o.status.code().unwrap(),
+        String::from_utf8_lossy(&o.stdout).to_string(),
+        String::from_utf8_lossy(&o.stderr).to_string(),
+    )
+}
+
+fn row<'a>(out: &'a str, stage: &str) -> &'a str {
+    out.lines()
+        .find(|l| l.split_whitespace().next() == Some(stage))
+        .unwrap_or_else(|| panic!("no row for {stage} in\n{out}"))
+}
+
+#[test]
+fn a_candidate_equal_to_the_reference_passes_every_stage() {
+    let d = tmp("equal");
+    let r = render(&d.join("ref"), "needle-bundle", &[]);
+    let c = d.join("cand");
+    copy_dir(&r, &c);
+    let (code, out, err) = check(&r, &c, &[]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert_eq!(out.matches("identical").count(), 8, "{out}");
+    assert!(out.trim_end().ends_with("PASS"));
+}
+
+/// One value of `final` raised by 0.5: the recommended fuzzy comparison
+/// (radius 1, 0.02) sees 0.5/9 ≈ 0.056 in the 3 × 3 pixels around it, 9
+/// failing of 1200 = 0.75 % ≤ 1 %: pass; `exact` sees that one pixel: fail,
+/// and names it with both values.
+#[test]
+fn one_changed_pixel_fails_exact_and_passes_the_recommended_fuzzy() {
+    let d = tmp("pixel");
+    let r = render(&d.join("ref"), "needle-bundle", &[]);
+    let c = d.join("cand");
+    copy_dir(&r, &c);
+    let mut before = 0.0;
+    edit_pfm(&c.join("final.pfm"), |w, _, ch, data| {
+        let i = ((12 * w + 20) * ch as u32) as usize;
+        before = data[i];
+        data[i] += 0.5;
+    });
+    let (code, out, _) = check(&r, &c, &[]);
+    assert_eq!(code, 0, "{out}");
+    let final_row = row(&out, "final");
+    assert!(final_row.contains("9 (0.75%)"), "{final_row}");
+    assert!(final_row.contains("(20, 12, 0:"), "{final_row}");
+    let (code, out, _) = check(&r, &c, &["--stage", "final", "--method", "exact"]);
+    assert_eq!(code, 1, "{out}");
+    let final_row = row(&out, "final");
+    assert!(
+        final_row.contains("1 (0.08%)") && final_row.contains("FAIL"),
+        "{final_row}"
+    );
+    assert!(final_row.contains(&format!("{before} →")), "{final_row}");
+}
+
+/// The SC-buffer's IDs shifted one pixel to the right (the first column
+/// repeated): every pixel still finds its ID within radius 1 both ways, so
+/// the recommended position comparison passes with 0 failing; `exact` fails.
+#[test]
+fn a_one_pixel_edge_shift_passes_position_and_fails_exact() {
+    let d = tmp("shift");
+    let r = render(&d.join("ref"), "broadleaf", &["--set", "sz-size=128"]);
+    let c = d.join("cand");
+    copy_dir(&r, &c);
+    let ids = image::open(c.join("sc-id.ids.png")).unwrap().to_rgb8();
+    let (w, h) = ids.dimensions();
+    let mut shifted = ids.clone();
+    for y in 0..h {
+        for x in 1..w {
+            shifted.put_pixel(x, y, *ids.get_pixel(x - 1, y));
+        }
+    }
+    assert_ne!(shifted, ids, "the shift must change the buffer");
+    shifted.save(c.join("sc-id.ids.png")).unwrap();
+    let (code, out, _) = check(&r, &c, &[]);
+    assert_eq!(code, 0, "{out}");
+    assert!(row(&out, "sc-id").contains(" 0 (0.00%)"), "{out}");
+    let (code, out, _) = check(&r, &c, &["--stage", "sc-id", "--method", "exact"]);
+    assert_eq!(code, 1, "{out}");
+}
+
+/// Red and blue of `final` swapped: the needles' colour differs by far more
+/// than 0.02 in most covered pixels: the recommended comparison fails.
+#[test]
+fn a_wrong_channel_fails() {
+    let d = tmp("channel");
+    let r = render(&d.join("ref"), "needle-bundle", &[]);
+    let c = d.join("cand");
+    copy_dir(&r, &c);
+    edit_pfm(&c.join("final.pfm"), |_, _, _, data| {
+        for px in data.chunks_mut(3) {
+            px.swap(0, 2);
+        }
+    });
+    let (code, out, _) = check(&r, &c, &[]);
+    assert_eq!(code, 1, "{out}");
+    assert!(row(&out, "final").contains("FAIL"));
+    assert!(row(&out, "diffuse").contains("pass"));
+}
+
+/// Bad input is exit 2 with one line naming the problem: a stage the
+/// candidate lacks, a stage of another size, an override of no stage.
+#[test]
+fn a_missing_stage_or_size_mismatch_is_bad_input() {
+    let d = tmp("bad");
+    let r = render(&d.join("ref"), "needle-bundle", &[]);
+    let c = d.join("cand");
+    copy_dir(&r, &c);
+    let m = std::fs::read_to_string(c.join("manifest.json")).unwrap();
+    let without: Vec<&str> = m
+        .lines()
+        .filter(|l| !l.contains("\"name\": \"specular\""))
+        .collect();
+    std::fs::write(c.join("manifest.json"), without.join("\n")).unwrap();
+    let (code, _, err) = check(&r, &c, &[]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("the candidate has no stage 'specular'"),
+        "{err}"
+    );
+
+    let small = render(&d.join("small"), "needle-bundle", &["--width", "20"]);
+    let (code, _, err) = check(&r, &small, &[]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("stage 'optical-depth'") && err.contains("40x30"),
+        "{err}"
+    );
+
+    let (code, _, err) = check(&r, &r, &["--stage", "nope", "--method", "exact"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--stage nope"), "{err}");
+}
