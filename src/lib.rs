@@ -4,7 +4,11 @@
 //! of Trees Based on Environmental Features and Species* (Journal of Software,
 //! 2000). Modules follow the paper: [`section1`] is §1 (broadleaf trees by
 //! polygons with z-buffer shadows through ID colours), on the software OpenGL
-//! 1.x pipeline of [`gl`] and [`lighting`]. Paper items are cited by the IDs of
+//! 1.x pipeline of [`gl`] and [`lighting`]; [`section2`] is §2 (texels),
+//! [`section3`] §3 (volumetric textures), [`landscape`] §4. They stand on a
+//! shared layer ([`raycast`], [`media`], [`bsp`], [`scene`]) and never use
+//! one another; [`render::render`] is the one entry that renders any
+//! built-in scene (`spec/architecture.md`). Paper items are cited by the IDs of
 //! the reading notes (S1–S5, C1–C3, A1–A16); `spec/traceability.md` maps each
 //! to its function and test.
 //!
@@ -17,16 +21,15 @@
 //! through [`rng::Pcg32`].
 //!
 //! ```
-//! use sylva::{scenes, settings::Settings, stages::render_section1};
-//! let mut s = Settings::default();
+//! use sylva::{render, scenes};
+//! let mut s = scenes::default_settings("broadleaf").unwrap();
 //! s.apply("width", "32").unwrap();
 //! s.apply("height", "24").unwrap();
 //! s.apply("sz-size", "64").unwrap();
-//! let scene = scenes::build("broadleaf", &s).unwrap();
-//! let stages = render_section1(&scene, &s, &mut |_| {}).unwrap();
-//! let again = render_section1(&scene, &s, &mut |_| {}).unwrap();
-//! assert_eq!(stages.len(), 8);
-//! assert!(stages.iter().zip(&again).all(|(a, b)| a.digest() == b.digest()));
+//! let a = render::render("broadleaf", &s, &mut |_| {}).unwrap();
+//! let b = render::render("broadleaf", &s, &mut |_| {}).unwrap();
+//! assert_eq!(a.stages.len(), 8);
+//! assert!(a.stages.iter().zip(&b.stages).all(|(x, y)| x.digest() == y.digest()));
 //! ```
 
 #![no_std]
