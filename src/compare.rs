@@ -71,6 +71,11 @@ pub fn picture_from_bytes(bytes: &[u8]) -> Result<Picture, Error> {
     })
 }
 
+/// The largest `--radius` of the position and fuzzy methods: a
+/// neighbourhood wider than this says nothing about a renderer and costs
+/// `(2r + 1)²` per pixel.
+pub const MAX_RADIUS: u32 = 16;
+
 /// A comparison method and its parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
@@ -176,7 +181,7 @@ pub fn compare(
     if (reference.width, reference.height, reference.channels)
         != (candidate.width, candidate.height, candidate.channels)
     {
-        return Err(Error::Io(format!(
+        return Err(Error::BadFile(format!(
             "images differ in size: reference {}x{}x{}, candidate {}x{}x{}",
             reference.width,
             reference.height,
@@ -191,6 +196,13 @@ pub fn compare(
         reference.height,
         reference.channels as usize,
     );
+    if reference.float != candidate.float {
+        return Err(Error::BadFile(format!(
+            "the reference is {} and the candidate {}: 8-bit values (0–255) and floats (0–1) are not comparable; compare PNG with PNG or PFM with PFM",
+            if reference.float { "PFM" } else { "PNG" },
+            if candidate.float { "PFM" } else { "PNG" }
+        )));
+    }
     let mut max_abs = vec_of(ch);
     let mut sq = 0.0f64;
     for (i, (a, b)) in reference.data.iter().zip(&candidate.data).enumerate() {

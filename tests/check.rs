@@ -188,3 +188,69 @@ fn a_missing_stage_or_size_mismatch_is_bad_input() {
     assert_eq!(code, 2);
     assert!(err.contains("--stage nope"), "{err}");
 }
+
+/// `sylva compare` refuses what it would otherwise ignore or misread: a
+/// fractional `--ulps`, `--threshold` under `exact`, `--radius` under
+/// `threshold`, a radius over the limit, a PNG against a PFM; each exit 2
+/// with one line naming the option or the files.
+#[test]
+fn compare_refuses_ignored_options_fractions_huge_radii_and_mixed_formats() {
+    let d = tmp("refuse");
+    let r = render(&d.join("ref"), "needle-bundle", &[]);
+    let (pfm, png) = (r.join("final.pfm"), r.join("final.png"));
+    let (pfm, png) = (pfm.to_str().unwrap(), png.to_str().unwrap());
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--method", "ulp", "--ulps", "2.5"],
+            "--ulps: '2.5' is not a whole number",
+        ),
+        (
+            &["--method", "exact", "--threshold", "0.1"],
+            "--threshold has no effect with --method exact",
+        ),
+        (
+            &["--method", "threshold", "--radius", "2"],
+            "--radius has no effect with --method threshold",
+        ),
+        (
+            &["--method", "fuzzy", "--radius", "100000"],
+            "--radius 100000 is over the limit 16",
+        ),
+        (
+            &["--method", "threshold", "--threshold", "1"],
+            "8-bit values (0–255) and floats (0–1) are not comparable",
+        ),
+    ];
+    for (k, (flags, want)) in cases.iter().enumerate() {
+        let cand = if k == 4 { png } else { pfm };
+        let mut args = vec!["compare", pfm, cand];
+        args.extend_from_slice(flags);
+        let o = sylva(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flags:?}: {err}");
+        assert!(err.contains(want), "{flags:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+}
+
+/// A closed standard output (`sylva compare … | head`) ends the program
+/// quietly, exit 0, no panic message.
+#[test]
+fn a_broken_pipe_ends_quietly() {
+    use std::process::Stdio;
+    let d = tmp("pipe");
+    let r = render(&d.join("ref"), "needle-bundle", &[]);
+    let f = r.join("final.pfm");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sylva"))
+        .args(["check", r.to_str().unwrap(), r.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader goes away before anything is written
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(f.exists());
+}

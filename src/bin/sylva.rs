@@ -288,6 +288,7 @@ fn compare(args: &[String]) -> Result<bool, Usage> {
         1u32,
         None::<PathBuf>,
     );
+    let mut given: Vec<&str> = Vec::new();
     let mut i = 0;
     let value = |i: usize, flag: &str| -> Result<String, Usage> {
         args.get(i + 1)
@@ -309,18 +310,24 @@ fn compare(args: &[String]) -> Result<bool, Usage> {
             }
             "--threshold" => {
                 threshold = number(&value(i, a)?, a)?;
+                given.push(a);
                 i += 1;
             }
             "--max-failing" => {
                 max_failing = MaxFailing::parse(&value(i, a)?)?;
                 i += 1;
             }
-            "--ulps" => {
-                ulps = number(&value(i, a)?, a)? as u32;
-                i += 1;
-            }
-            "--radius" => {
-                radius = number(&value(i, a)?, a)? as u32;
+            "--ulps" | "--radius" => {
+                let v = value(i, a)?;
+                let n = v
+                    .parse::<u32>()
+                    .map_err(|_| Usage(format!("{a}: '{v}' is not a whole number ≥ 0")))?;
+                given.push(a);
+                if a == "--ulps" {
+                    ulps = n
+                } else {
+                    radius = n
+                }
                 i += 1;
             }
             "--mask" => {
@@ -335,6 +342,24 @@ fn compare(args: &[String]) -> Result<bool, Usage> {
     if files.len() != 2 {
         return Err(Usage(String::from(
             "compare wants exactly two files: REFERENCE CANDIDATE",
+        )));
+    }
+    // An option the method does not read is refused, not ignored.
+    let reads: &[&str] = match method.as_str() {
+        "exact" => &[],
+        "threshold" => &["--threshold"],
+        "ulp" => &["--ulps"],
+        _ => &["--threshold", "--radius"],
+    };
+    if let Some(flag) = given.iter().find(|f| !reads.contains(f)) {
+        return Err(Usage(format!(
+            "{flag} has no effect with --method {method}"
+        )));
+    }
+    if radius > sylva::compare::MAX_RADIUS {
+        return Err(Usage(format!(
+            "--radius {radius} is over the limit {}",
+            sylva::compare::MAX_RADIUS
         )));
     }
     let m = match method.as_str() {
@@ -563,6 +588,14 @@ fn check_cmd(args: &[String]) -> Result<bool, Usage> {
     }
     for o in &overrides {
         sylva::compare::method_named(&o.method, o.param)?;
+        if matches!(o.method.as_str(), "position" | "fuzzy") && o.param > sylva::compare::MAX_RADIUS
+        {
+            return Err(Usage(format!(
+                "--radius {} is over the limit {}",
+                o.param,
+                sylva::compare::MAX_RADIUS
+            )));
+        }
     }
     let verdicts = check(&dirs[0], &dirs[1], &overrides)?;
     let all = verdicts.iter().all(|v| v.pass);
@@ -669,6 +702,22 @@ fn run(args: &[String]) -> Result<(), Usage> {
 }
 
 fn main() -> ExitCode {
+    // A closed standard output (`sylva compare … | head`) ends the program
+    // quietly: Rust's print macros panic on a broken pipe, and this hook
+    // turns that one panic into a silent exit.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default_hook(info)
+    }));
     let args: Vec<String> = std::env::args().skip(1).collect();
     let verdict = match args.first().map(String::as_str) {
         Some("compare") => Some(compare(&args[1..])),
