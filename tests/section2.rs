@@ -74,6 +74,14 @@ fn e5_by_hand() {
         0.503_214_7,
         epsilon = 1e-6
     );
+    // Irradiances other than 1 weigh each term: γ = 0.5, (ρ, Ir) = (2, 0.5),
+    // (1, 2): e^{−1}·0.5 + e^{−1.5}·2.
+    let want = (-1.0f64).exp() * 0.5 + (-1.5f64).exp() * 2.0;
+    assert_relative_eq!(
+        e5_brightness(0.5, &[(2.0, 0.5), (1.0, 2.0)]) as f64,
+        want,
+        epsilon = 1e-6
+    );
 }
 
 /// Paper E6: Ir = ρ I (Ψd + Ψs) + Ia Ka. 0.5·2·(0.3 + 0.1) + 0.2·0.5 = 0.5.
