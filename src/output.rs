@@ -212,8 +212,26 @@ struct StageJson {
     compare: CompareJson,
 }
 
+/// Which program wrote a file: name, version, and the git commit it was
+/// built from when the build said (`SYLVA_GIT_COMMIT` at build time),
+/// else `null`.
+#[derive(Serialize)]
+struct GeneratorJson {
+    name: &'static str,
+    version: &'static str,
+    commit: Option<&'static str>,
+}
+
+/// This build of sylva, as written into `manifest.json` and `scene.json`.
+const GENERATOR: GeneratorJson = GeneratorJson {
+    name: "sylva",
+    version: env!("CARGO_PKG_VERSION"),
+    commit: option_env!("SYLVA_GIT_COMMIT"),
+};
+
 #[derive(Serialize)]
 struct ManifestJson<'a> {
+    generator: GeneratorJson,
     scene: &'a str,
     width: u32,
     height: u32,
@@ -267,6 +285,7 @@ pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
         .collect();
     json::to_string(
         &ManifestJson {
+            generator: GENERATOR,
             scene: &scene.name,
             width: w,
             height: h,
@@ -463,6 +482,7 @@ struct SurfaceJson<'a> {
 
 #[derive(Serialize)]
 struct SceneJson<'a> {
+    generator: GeneratorJson,
     scene: &'a str,
     image: ImageJson,
     camera: CameraJson,
@@ -484,6 +504,7 @@ pub fn scene_json(scene: &Scene, settings: &crate::settings::Settings) -> String
     let aspect = settings.width as f32 / settings.height as f32;
     let entries = settings.entries();
     let doc = SceneJson {
+        generator: GENERATOR,
         scene: &scene.name,
         image: ImageJson {
             width: settings.width,

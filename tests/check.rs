@@ -254,3 +254,23 @@ fn a_broken_pipe_ends_quietly() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(f.exists());
 }
+
+/// Provenance: `--version` names the program and its version, and every
+/// manifest says which program and version wrote it.
+#[test]
+fn version_and_manifest_provenance() {
+    let o = sylva(&["--version"]);
+    assert!(o.status.success());
+    let v = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        v.starts_with(&format!("sylva {}", env!("CARGO_PKG_VERSION"))),
+        "{v}"
+    );
+    let d = tmp("provenance");
+    let r = render(&d.join("ref"), "overlap", &[]);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(r.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["generator"]["name"], "sylva");
+    assert_eq!(m["generator"]["version"], env!("CARGO_PKG_VERSION"));
+    assert!(m["generator"].get("commit").is_some());
+}

@@ -13,6 +13,7 @@ use sylva::stages::Stage;
 use sylva::Error;
 
 const USAGE: &str = "usage:
+  sylva --version
   sylva scenes
   sylva scene show NAME > FILE.json
   sylva settings [SCENE] [--markdown]
@@ -690,6 +691,13 @@ fn run(args: &[String]) -> Result<(), Usage> {
                     .map_err(|e| Usage(format!("{}: {e}", out.join(&name).display())))?;
             }
             eprintln!("sylva: wrote test vectors to {}", out.display());
+            Ok(())
+        }
+        Some("--version") | Some("-V") if args.len() == 1 => {
+            match option_env!("SYLVA_GIT_COMMIT") {
+                Some(c) => println!("sylva {} ({c})", env!("CARGO_PKG_VERSION")),
+                None => println!("sylva {}", env!("CARGO_PKG_VERSION")),
+            }
             Ok(())
         }
         Some("--help") | Some("-h") | Some("help") => {
