@@ -376,3 +376,102 @@ fn box_half_in_the_shadow_of_a_second_box_gets_the_e7_fraction() {
         ((-1.25f64).exp() + (-3.05f64).exp()) / 2.0,
     );
 }
+
+/// The landscape's path for §2 samples (`section2::Ctx::samples`, V1
+/// samples with the colour diffuse + specular + ambient) and the §2
+/// renderer shade every sample by the one function: composited front to
+/// back (`C += T·α·c`, `T ·= 1 − α`, in f64 here) the landscape's samples
+/// give the renderer's diffuse + specular + ambient, and as many samples as
+/// the renderer shades.
+#[test]
+fn the_landscape_path_and_the_renderer_shade_samples_alike() {
+    let to_light = Vec3::new(0.3, 0.9, -0.2).normalize();
+    let scene = texel_scene(
+        vec![cube(Vec3::new(-0.4, -0.4, 0.0), 0)],
+        vec![uniform_grid(0.4)],
+        to_light,
+    );
+    let r = centre_pixel(&scene);
+    let ctx = sylva::section2::Ctx::new(&scene, settings());
+    let mut out = Vec::new();
+    let d = Vec3::Z;
+    ctx.samples(
+        EYE,
+        d,
+        f32::INFINITY,
+        7,
+        &|p, b| (-ctx.light_optical_depth(p, Some(b))).exp(),
+        &mut out,
+    );
+    assert_eq!(out.len(), 16, "0.8 m at Δs = 0.05 m");
+    assert!(
+        out.iter().all(|s| s.cell == 7),
+        "sources start at first_source"
+    );
+    let (mut c, mut t) = (DVec3::ZERO, 1.0f64);
+    for s in &out {
+        c += s.color.as_dvec3() * (t * s.alpha as f64);
+        t *= 1.0 - s.alpha as f64;
+    }
+    let want = (r.sums.diffuse + r.sums.specular + r.sums.ambient).as_dvec3();
+    for k in 0..3 {
+        let (g, w) = (c[k], want[k]);
+        assert!(
+            (g - w).abs() <= 2e-6 * w.abs().max(1e-3),
+            "channel {k}: {g} against {w}"
+        );
+    }
+    assert!(
+        r.sums.specular.length() > 1e-3 && r.sums.ambient.length() > 1e-3,
+        "every term takes part"
+    );
+}
+
+/// The polygon behind the texels (`polygons` stage) is GL 1.1 lighting with
+/// the sun's light fraction, modulated by its texture (GL_MODULATE): a quad
+/// facing the eye with a one-texel texture `(128, 64, 255)/255`, no boxes,
+/// lit fully: `clamp(a·(a_cs + a_cl) + d·d_cl·(n·l), 0, 1) ⊙ texel`.
+#[test]
+fn the_polygon_behind_the_texels_is_lit_and_modulated_by_its_texture() {
+    use sylva::lighting::Material;
+    use sylva::scene::{Surface, Texture};
+    let to_light = Vec3::new(0.0, 0.6, -0.8);
+    let mut scene = texel_scene(vec![], vec![], to_light);
+    let m = &mut scene.polygons.mesh;
+    let z = 1.0;
+    let n = Vec3::new(0.0, 0.0, -1.0); // toward the eye
+    let a = m.vertex(Vec3::new(-1.0, -1.0, z), n, glam::Vec2::ZERO);
+    let b = m.vertex(Vec3::new(1.0, -1.0, z), n, glam::Vec2::ZERO);
+    let c = m.vertex(Vec3::new(0.0, 1.0, z), n, glam::Vec2::ZERO);
+    m.triangle(a, b, c, 0);
+    let (amb, dif) = (Vec4::new(0.5, 0.4, 0.3, 1.0), Vec4::new(0.6, 0.7, 0.8, 1.0));
+    scene.polygons.surfaces = vec![Surface {
+        name: "card".into(),
+        material: Material {
+            ambient: amb,
+            diffuse: dif,
+            specular: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            emission: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            shininess: 0.0,
+        },
+        texture: Some(0),
+        alpha_test: false,
+    }];
+    scene.polygons.textures = vec![Texture {
+        width: 1,
+        height: 1,
+        texels: vec![[128, 64, 255, 255]],
+    }];
+    let r = centre_pixel(&scene);
+    let l = &scene.polygons.light;
+    let n_dot_l = (n.as_dvec3()).dot(to_light.as_dvec3()).max(0.0);
+    let texel = [128.0 / 255.0, 64.0 / 255.0, 1.0];
+    for k in 0..3 {
+        let lit = amb[k] as f64 * (l.scene_ambient[k] as f64 + l.ambient[k] as f64)
+            + dif[k] as f64 * l.diffuse[k] as f64 * n_dot_l;
+        let want = lit.clamp(0.0, 1.0) * texel[k];
+        let got = r.polygon[k] as f64;
+        assert!((got - want).abs() < 1e-6, "channel {k}: {got} not {want}");
+    }
+    assert_eq!(r.transparency, 1.0);
+}
