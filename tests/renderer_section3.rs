@@ -296,3 +296,65 @@ fn tilted_voxel_normals_transform_as_covectors_in_a_tall_texcell() {
     });
     close(px.color, want, "final");
 }
+
+/// A14's light cache beyond its outermost points keeps the outermost value
+/// (clamp to edge, no extrapolation): the uniform texcell seen at
+/// y = 2.9, q_y = 0.95, above the top cache row q_y = 0.875, takes that
+/// row's transmittance `e^{−Gρ·0.25}` (the row is 0.25 m under the top).
+#[test]
+fn the_light_cache_is_clamped_beyond_its_outermost_points() {
+    let rho = 0.6f32;
+    let albedo = [0.5, 0.4, 0.3];
+    let size = Vec3::splat(2.0);
+    let vol = uniform(
+        16,
+        rho,
+        Vec3::new(0.0, 0.6, 0.0),
+        Vec3::new(0.5, 0.4, 0.3),
+        size,
+    );
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let s = scene(
+        Vec3::new(0.0, 2.9, 10.0),
+        Vec3::new(0.0, 2.9, 0.0),
+        vec![vol],
+        vec![cell],
+    );
+    let px = render(&s, W, H, settings()).unwrap()[CENTRE];
+    let rho = rho as f64;
+    let t_sun = (-G * rho * 0.25).exp();
+    let r = 0.6 * 1.0 + 0.4 * 0.5;
+    let t_view = (-G * rho * 2.0).exp();
+    let want: [f64; 3] = core::array::from_fn(|c| {
+        let col = albedo[c] * (SUN[c] * r * t_sun + AMB[c]);
+        col * (1.0 - t_view) + SKY[c] * t_view
+    });
+    close(px.color, want, "final");
+}
+
+/// A14's shadow rays sample each segment at its midpoint: a 2 m box whose
+/// level-2 layers (0.5 m each, bottom to top) hold densities 0.2, 0.4,
+/// 0.6 and 0.8 shadows the ground under it by `e^{−G·0.5·(0.2 + 0.4 + 0.6
+/// + 0.8)}` = e^{−0.5}: the segments from the box's bottom fall one per
+/// layer.
+#[test]
+fn a_layered_box_shadows_the_terrain_layer_by_layer() {
+    let size = Vec3::splat(2.0);
+    let mut vol = uniform(16, 0.0, Vec3::ZERO, Vec3::splat(0.5), size);
+    let layers = [0.2f32, 0.4, 0.6, 0.8];
+    let l2 = &mut vol.levels[2];
+    assert_eq!(l2.n, 4);
+    for (i, v) in l2.voxels.iter_mut().enumerate() {
+        v.density = layers[(i / 4) % 4]; // index (z·4 + y)·4 + x: y = (i / 4) % 4
+    }
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let s = scene(Vec3::new(0.0, 0.5, 8.0), Vec3::ZERO, vec![vol], vec![cell]);
+    let px = render(&s, W, H, settings()).unwrap();
+    let t_sun = (-G * 0.5 * 2.0f64).exp();
+    let shadowed: [f64; 3] = core::array::from_fn(|c| (AMB[c] + SUN[c] * t_sun).min(1.0));
+    close(
+        px[CENTRE].terrain,
+        shadowed,
+        "terrain under the layered box",
+    );
+}
