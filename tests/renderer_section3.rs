@@ -358,3 +358,75 @@ fn a_layered_box_shadows_the_terrain_layer_by_layer() {
         "terrain under the layered box",
     );
 }
+
+/// A14's light cache is trilinear between its points: a 2 m texcell whose
+/// level-2 columns (x index i, z index k) hold `ρ = 0.2 + 0.1·i + 0.05·k`,
+/// uniform in y, under an overhead sun; cache point (i, 2, k) holds
+/// `e^{−G ρ(i,k)·0.75}`. The horizontal ray along −z at x = −0.125
+/// (cache coordinate 1.25 in x: a quarter of the way from column 1 to 2)
+/// and y = 2.25 (cache row 2) reads, at each of its 8 segments, the cache
+/// interpolated in x and z, and the density of column 1 at the segment's
+/// z. Computed here in f64 from those rules.
+#[test]
+fn the_light_cache_is_interpolated_in_x_and_z() {
+    let size = Vec3::splat(2.0);
+    let n = 16u32;
+    let rho = |i: usize, k: usize| 0.2 + 0.1 * i as f64 + 0.05 * k as f64;
+    let cell_volume = (size.x / n as f32).powi(3);
+    let mut finest = Vec::new();
+    for z in 0..n as usize {
+        for _y in 0..n as usize {
+            for x in 0..n as usize {
+                let d = rho(x / 4, z / 4) as f32;
+                let area = d * cell_volume;
+                finest.push(AreaSums {
+                    area,
+                    normal: Vec3::new(0.0, 0.6, 0.0) * area,
+                    albedo: Vec3::new(0.5, 0.4, 0.3) * area,
+                });
+            }
+        }
+    }
+    let mut levels = vec![VolumeLevel {
+        n,
+        voxels: finest.iter().map(|a| a.voxel(cell_volume)).collect(),
+    }];
+    levels.extend(coarser_levels(finest, n, cell_volume));
+    let vol = VolumeTexture {
+        levels,
+        size,
+        species: "columns".into(),
+    };
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let s = scene(
+        Vec3::new(-0.125, 2.25, 10.0),
+        Vec3::new(-0.125, 2.25, 0.0),
+        vec![vol],
+        vec![cell],
+    );
+    let px = render(&s, W, H, settings()).unwrap()[CENTRE];
+    let albedo = [0.5, 0.4, 0.3];
+    let cache = |i: usize, k: usize| (-G * rho(i, k) * 0.75).exp();
+    let (ix, fx) = (1usize, 0.25f64);
+    let (mut c, mut t) = ([0.0f64; 3], 1.0f64);
+    for m in 0..8 {
+        let qz = 1.0 - (0.125 * m as f64 + 0.0625);
+        let k = ((qz * 4.0) as usize).min(3);
+        let f = (qz * 4.0 - 0.5).clamp(0.0, 3.0);
+        let iz = (f as usize).min(2);
+        let fz = f - iz as f64;
+        let at = |i: usize, k: usize| cache(i, k);
+        let t_sun = (1.0 - fx) * (1.0 - fz) * at(ix, iz)
+            + fx * (1.0 - fz) * at(ix + 1, iz)
+            + (1.0 - fx) * fz * at(ix, iz + 1)
+            + fx * fz * at(ix + 1, iz + 1);
+        let alpha = 1.0 - (-G * rho(1, k) * 0.25).exp();
+        for ch in 0..3 {
+            c[ch] += t * alpha * albedo[ch] * (SUN[ch] * 0.8 * t_sun + AMB[ch]);
+        }
+        t *= 1.0 - alpha;
+    }
+    let want: [f64; 3] = core::array::from_fn(|ch| c[ch] + SKY[ch] * t);
+    close(px.color, want, "final");
+    assert_eq!(px.samples, 8);
+}
