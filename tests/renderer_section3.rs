@@ -430,3 +430,35 @@ fn the_light_cache_is_interpolated_in_x_and_z() {
     close(px.color, want, "final");
     assert_eq!(px.samples, 8);
 }
+
+/// Out-of-range §3 settings are refused before any ray (a step of 0 would
+/// never leave a box): step 0 or negative, a NaN level bias, a light grid of 0.
+#[test]
+fn out_of_range_volume_settings_are_refused() {
+    let size = Vec3::splat(2.0);
+    let vol = uniform(4, 0.5, Vec3::ZERO, Vec3::splat(0.5), size);
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let s = scene(
+        Vec3::new(0.0, 2.0, 10.0),
+        Vec3::new(0.0, 2.0, 0.0),
+        vec![vol],
+        vec![cell],
+    );
+    let ok = settings();
+    assert!(render(&s, 3, 3, ok).is_ok());
+    for bad in [
+        VolumeSettings { step: 0.0, ..ok },
+        VolumeSettings { step: -0.5, ..ok },
+        VolumeSettings {
+            level_bias: f32::NAN,
+            ..ok
+        },
+        VolumeSettings {
+            light_grid: 0,
+            ..ok
+        },
+    ] {
+        let e = render(&s, 3, 3, bad).unwrap_err().to_string();
+        assert!(e.contains("volume settings out of range"), "{e}");
+    }
+}
