@@ -334,9 +334,9 @@ fn the_light_cache_is_clamped_beyond_its_outermost_points() {
 
 /// A14's shadow rays sample each segment at its midpoint: a 2 m box whose
 /// level-2 layers (0.5 m each, bottom to top) hold densities 0.2, 0.4,
-/// 0.6 and 0.8 shadows the ground under it by `e^{−G·0.5·(0.2 + 0.4 + 0.6
-/// + 0.8)}` = e^{−0.5}: the segments from the box's bottom fall one per
-/// layer.
+/// 0.6 and 0.8 shadows the ground under it by
+/// `e^{−G·0.5·(0.2 + 0.4 + 0.6 + 0.8)}` = e^{−0.5}: the segments from the
+/// box's bottom fall one per layer.
 #[test]
 fn a_layered_box_shadows_the_terrain_layer_by_layer() {
     let size = Vec3::splat(2.0);
