@@ -1,0 +1,125 @@
+//! The example `spec/examples/render_and_check.rs`: the sequence it runs
+//! (render twice through the library, write a reference and a candidate
+//! render folder, check one against the other), done here through the
+//! library, and the example's own functions, included from its file.
+
+use std::path::{Path, PathBuf};
+use sylva::compare::{self, StageVerdict};
+use sylva::output::{decode_pfm, encode_pfm, write_render, RunInfo};
+
+#[allow(dead_code)]
+#[path = "../spec/examples/render_and_check.rs"]
+mod example;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sylva-example-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Render `scene` at 80×60 through `render::render` and write it to `out/SCENE/`.
+fn render_to(scene: &str, out: &Path) -> PathBuf {
+    let mut s = sylva::scenes::default_settings(scene).unwrap();
+    s.apply("width", "80").unwrap();
+    s.apply("height", "60").unwrap();
+    let r = sylva::render::render(scene, &s, &mut |_| {}).unwrap();
+    let entries = s.entries();
+    let seconds = vec![0.0; r.stages.len()];
+    let info = RunInfo {
+        scene: r.scene.polygons(),
+        settings: &entries,
+        seconds: &seconds,
+        texel_boxes: r.scene.media_boxes(),
+    };
+    write_render(out, &info, &r.stages).unwrap()
+}
+
+fn verdict<'a>(vs: &'a [StageVerdict], stage: &str) -> &'a StageVerdict {
+    vs.iter().find(|v| v.stage == stage).unwrap()
+}
+
+#[test]
+fn second_render_passes_and_one_perturbed_final_value_fails_nine_pixels() {
+    let dir = tmp("perturb");
+    let reference = render_to("overlap", &dir.join("reference"));
+    let candidate = render_to("overlap", &dir.join("candidate"));
+    let vs = compare::check(&reference, &candidate, &[]).unwrap();
+    let names: Vec<&str> = vs.iter().map(|v| v.stage.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "terrain",
+            "box-count",
+            "sample-count",
+            "opacity",
+            "level",
+            "final"
+        ]
+    );
+    for v in &vs {
+        assert!(v.pass, "{}", v.stage);
+        assert_eq!(v.report.failing, 0, "{}", v.stage);
+    }
+
+    // One value of one interior pixel (40, 30), channel 0, raised by 0.5.
+    let path = candidate.join("final.pfm");
+    let (w, h, ch, mut data) = decode_pfm(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!((w, h, ch), (80, 60, 3));
+    let (x, y) = (40usize, 30usize);
+    let i = (y * w as usize + x) * ch as usize;
+    let before = data[i];
+    data[i] += 0.5;
+    std::fs::write(&path, encode_pfm(w, h, ch, &data)).unwrap();
+
+    let vs = compare::check(&reference, &candidate, &[]).unwrap();
+    let f = verdict(&vs, "final");
+    assert_eq!((f.method.as_str(), f.threshold), ("fuzzy", 0.02));
+    // Fuzzy radius 1: each pixel of the 3×3 block around (40, 30) has the
+    // changed value once in its 3×3 mean, so its blurred channel moves by
+    // 0.5 / 9 ≈ 0.056 > 0.02; every other pixel's mean leaves it out.
+    assert_eq!(f.report.failing, 9);
+    // 9 of 4800 is within the 1 % (48 pixels) allowed.
+    assert_eq!(f.max_failing, "1%");
+    assert!(f.pass);
+    let (wx, wy, wc, a, b) = f.worst.unwrap();
+    assert_eq!((wx, wy, wc), (40, 30, 0));
+    assert_eq!((a, b), (before, before + 0.5));
+    for v in vs.iter().filter(|v| v.stage != "final") {
+        assert_eq!(v.report.failing, 0, "{}", v.stage);
+    }
+}
+
+#[test]
+fn example_render_and_check_passes_every_needle_bundle_stage() {
+    let dir = tmp("needle-bundle");
+    let vs = example::render_and_check("needle-bundle", &dir).unwrap();
+    assert_eq!(vs.last().unwrap().stage, "final");
+    assert!(vs.iter().all(|v| v.pass && v.report.failing == 0));
+    assert!(dir.join("reference/needle-bundle/manifest.json").is_file());
+    assert!(dir.join("candidate/needle-bundle/manifest.json").is_file());
+    let line = example::verdict_line(verdict(&vs, "final"));
+    assert!(line.starts_with("final "), "{line}");
+    assert!(line.contains("fuzzy") && line.ends_with(" pass"), "{line}");
+    assert!(line.contains(" 0 of 4800 "), "{line}");
+}
+
+#[test]
+fn example_verdict_line_says_fail_for_a_failing_stage() {
+    let dir = tmp("fail");
+    let vs = example::render_and_check("overlap", &dir).unwrap();
+    let cand = dir.join("candidate/overlap");
+    let path = cand.join("final.pfm");
+    let (w, h, ch, mut data) = decode_pfm(&std::fs::read(&path).unwrap()).unwrap();
+    // 0.5 added to channel 0 of every pixel: every blurred mean moves by 0.5.
+    for px in data.chunks_mut(ch as usize) {
+        px[0] += 0.5;
+    }
+    std::fs::write(&path, encode_pfm(w, h, ch, &data)).unwrap();
+    let after = example::check(&dir.join("reference/overlap"), &cand).unwrap();
+    let f = verdict(&after, "final");
+    assert_eq!(f.report.failing, (w * h) as usize);
+    assert!(!f.pass);
+    assert!(example::verdict_line(f).ends_with(" FAIL"));
+    assert_eq!(after.len(), vs.len());
+}
