@@ -512,3 +512,249 @@ pub fn check(
     }
     Ok(out)
 }
+
+/// How many of the largest differences a check report lists per stage.
+pub const REPORT_WORST: usize = 10;
+
+/// The levels of the heat map's colour ramp: black → red → yellow → white,
+/// 255 steps each (`spec/oracle.md`).
+pub const HEAT_LEVELS: u32 = 3 * 255;
+
+/// One pixel among a stage's largest differences.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WorstPixel {
+    /// Column.
+    pub x: u32,
+    /// Row (0 at the top).
+    pub y: u32,
+    /// The channel with the pixel's largest difference.
+    pub channel: u8,
+    /// That difference (infinite when one value is NaN and the other is not).
+    pub difference: f64,
+    /// The reference's value in that channel.
+    pub reference: f32,
+    /// The candidate's value in that channel.
+    pub candidate: f32,
+}
+
+/// The absolute difference of two values as the check's worst pixel reads
+/// it: 0 for equal bits or two NaNs, infinite for NaN against a number.
+fn value_difference(a: f32, b: f32) -> f64 {
+    if a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()) {
+        0.0
+    } else if a.is_nan() || b.is_nan() {
+        f64::INFINITY
+    } else {
+        (a as f64 - b as f64).abs()
+    }
+}
+
+fn same_shape(r: &Picture, c: &Picture) -> Result<(), Error> {
+    if (r.width, r.height, r.channels, r.float) != (c.width, c.height, c.channels, c.float) {
+        return Err(Error::BadFile(format!(
+            "images differ: reference {}x{}x{}, candidate {}x{}x{}",
+            r.width, r.height, r.channels, c.width, c.height, c.channels
+        )));
+    }
+    Ok(())
+}
+
+/// Per pixel, its largest absolute difference over the channels, as a
+/// [`WorstPixel`] (the first channel reaching it), top row first.
+pub fn pixel_differences(
+    reference: &Picture,
+    candidate: &Picture,
+) -> Result<Vec<WorstPixel>, Error> {
+    same_shape(reference, candidate)?;
+    let ch = reference.channels as usize;
+    let w = reference.width;
+    let mut out = Vec::with_capacity((reference.width * reference.height) as usize);
+    for (i, (a, b)) in reference
+        .data
+        .chunks(ch)
+        .zip(candidate.data.chunks(ch))
+        .enumerate()
+    {
+        let mut p = WorstPixel {
+            x: i as u32 % w,
+            y: i as u32 / w,
+            channel: 0,
+            difference: value_difference(a[0], b[0]),
+            reference: a[0],
+            candidate: b[0],
+        };
+        for k in 1..ch {
+            let d = value_difference(a[k], b[k]);
+            if d > p.difference {
+                (p.channel, p.difference, p.reference, p.candidate) = (k as u8, d, a[k], b[k]);
+            }
+        }
+        out.push(p);
+    }
+    Ok(out)
+}
+
+/// The `n` pixels with the largest differences, largest first (ties in
+/// row-major order); pixels without a difference are left out.
+pub fn worst_pixels(
+    reference: &Picture,
+    candidate: &Picture,
+    n: usize,
+) -> Result<Vec<WorstPixel>, Error> {
+    let mut all: Vec<WorstPixel> = pixel_differences(reference, candidate)?
+        .into_iter()
+        .filter(|p| p.difference > 0.0)
+        .collect();
+    // Stable: equal differences keep their row-major order.
+    all.sort_by(|a, b| b.difference.total_cmp(&a.difference));
+    all.truncate(n);
+    Ok(all)
+}
+
+/// The heat map colour of difference `d` on a scale whose top is `scale`:
+/// level `round(HEAT_LEVELS · d / scale)` of the ramp black (0) → red →
+/// yellow → white (the largest difference). Non-finite differences are
+/// white; a zero scale (identical images) is all black.
+pub fn heat_colour(d: f64, scale: f64) -> [u8; 3] {
+    let level = if !d.is_finite() {
+        HEAT_LEVELS
+    } else if scale > 0.0 {
+        math::round64(HEAT_LEVELS as f64 * (d / scale).clamp(0.0, 1.0)) as u32
+    } else {
+        0
+    };
+    let part = |from: u32| level.saturating_sub(from).min(255) as u8;
+    [part(0), part(255), part(510)]
+}
+
+/// An absolute-difference heat map: RGB, top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeatMap {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// RGB bytes, row-major.
+    pub rgb: Vec<u8>,
+    /// The largest finite difference: the top of the scale (white).
+    pub scale: f64,
+    /// Pixels whose difference is not finite (NaN against a number), drawn white.
+    pub non_finite: usize,
+}
+
+/// The heat map of the per-pixel largest differences ([`pixel_differences`]),
+/// scaled by [`heat_colour`] to the largest finite one.
+pub fn heat_map(reference: &Picture, candidate: &Picture) -> Result<HeatMap, Error> {
+    let diffs = pixel_differences(reference, candidate)?;
+    let scale = diffs
+        .iter()
+        .map(|p| p.difference)
+        .filter(|d| d.is_finite())
+        .fold(0.0, f64::max);
+    Ok(HeatMap {
+        width: reference.width,
+        height: reference.height,
+        rgb: diffs
+            .iter()
+            .flat_map(|p| heat_colour(p.difference, scale))
+            .collect(),
+        scale,
+        non_finite: diffs.iter().filter(|p| !p.difference.is_finite()).count(),
+    })
+}
+
+/// An 8-bit picture to show: 8-bit data as it is, floats clamped to [0, 1]
+/// and scaled to 0–255 (rounded).
+pub fn to_8bit(p: &Picture) -> Picture {
+    if !p.float {
+        return p.clone();
+    }
+    Picture {
+        data: p
+            .data
+            .iter()
+            .map(|v| {
+                let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+                math::round64(v as f64 * 255.0) as f32
+            })
+            .collect(),
+        float: false,
+        ..p.clone()
+    }
+}
+
+/// Write an 8-bit picture (1 or 3 channels) as PNG.
+pub fn write_png(path: &Path, p: &Picture) -> Result<(), Error> {
+    let p = to_8bit(p);
+    let bytes: Vec<u8> = p.data.iter().map(|v| *v as u8).collect();
+    let kind = if p.channels == 1 {
+        image::ExtendedColorType::L8
+    } else {
+        image::ExtendedColorType::Rgb8
+    };
+    image::save_buffer_with_format(
+        path,
+        &bytes,
+        p.width,
+        p.height,
+        kind,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
+
+/// Write RGB bytes as PNG.
+pub fn write_rgb_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), Error> {
+    image::save_buffer_with_format(
+        path,
+        rgb,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+}
+
+/// What a check report shows of one stage besides its verdict.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageImages {
+    /// The reference's 8-bit view (the manifest's `view`, else its data made 8-bit).
+    pub reference_view: Picture,
+    /// The candidate's 8-bit view, likewise.
+    pub candidate_view: Picture,
+    /// The heat map of the data files' differences.
+    pub heat: HeatMap,
+    /// The [`REPORT_WORST`] largest differences of the data files.
+    pub worst: Vec<WorstPixel>,
+}
+
+fn manifest_stage(dir: &Path, name: &str) -> Result<serde_json::Value, Error> {
+    manifest_stages(dir)?
+        .into_iter()
+        .find(|s| s.get("name").and_then(|n| n.as_str()) == Some(name))
+        .ok_or_else(|| Error::Io(format!("{}: no stage '{name}'", dir.display())))
+}
+
+fn stage_pictures(dir: &Path, name: &str) -> Result<(Picture, Picture), Error> {
+    let s = manifest_stage(dir, name)?;
+    let data = read_picture(&dir.join(field(&s, "data", dir)?.as_str().unwrap_or("")))?;
+    let view = match s.get("view").and_then(|v| v.as_str()) {
+        Some(v) if dir.join(v).is_file() => to_8bit(&read_picture(&dir.join(v))?),
+        _ => to_8bit(&data),
+    };
+    Ok((data, view))
+}
+
+/// The images and worst pixels of stage `stage` of a [`check`]: the views
+/// of both render folders and the heat map and worst pixels of their data.
+pub fn stage_images(reference: &Path, candidate: &Path, stage: &str) -> Result<StageImages, Error> {
+    let (rd, rv) = stage_pictures(reference, stage)?;
+    let (cd, cv) = stage_pictures(candidate, stage)?;
+    Ok(StageImages {
+        reference_view: rv,
+        candidate_view: cv,
+        heat: heat_map(&rd, &cd)?,
+        worst: worst_pixels(&rd, &cd, REPORT_WORST)?,
+    })
+}

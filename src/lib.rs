@@ -46,6 +46,8 @@ extern crate std;
 
 pub mod bsp;
 #[cfg(feature = "std")]
+pub mod check_report;
+#[cfg(feature = "std")]
 pub mod compare;
 pub mod error;
 pub mod gl;

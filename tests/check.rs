@@ -274,3 +274,225 @@ fn version_and_manifest_provenance() {
     assert_eq!(m["generator"]["version"], env!("CARGO_PKG_VERSION"));
     assert!(m["generator"].get("commit").is_some());
 }
+
+/// The stage names of a render folder's manifest, in order.
+fn stage_names(dir: &Path) -> Vec<String> {
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    m["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// A candidate with `final` raised by 0.5 at (20, 12) and by 0.1 at (5, 5):
+/// the reference and candidate folders.
+fn perturbed(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let d = tmp(name);
+    let r = render(&d.join("ref"), "needle-bundle", &[]);
+    let c = d.join("cand");
+    copy_dir(&r, &c);
+    edit_pfm(&c.join("final.pfm"), |w, _, ch, data| {
+        data[((12 * w + 20) * ch as u32) as usize] += 0.5;
+        data[((5 * w + 5) * ch as u32) as usize] += 0.1;
+    });
+    (d, r, c)
+}
+
+/// Check with `final` at the recommended fuzzy comparison (radius 1, 0.02)
+/// but no failing pixel allowed: for [`perturbed`], 0.5/9 ≈ 0.056 > 0.02
+/// in the 3 × 3 pixels around (20, 12), 0.1/9 ≈ 0.011 ≤ 0.02 around
+/// (5, 5), so exactly those 9 pixels fail and `final` alone fails.
+fn check_strict_final(r: &Path, c: &Path, extra: &[&str]) -> (i32, String) {
+    let mut args = vec![
+        "--stage",
+        "final",
+        "--method",
+        "fuzzy",
+        "--threshold",
+        "0.02",
+        "--radius",
+        "1",
+        "--max-failing",
+        "0",
+    ];
+    args.extend_from_slice(extra);
+    let (code, out, err) = check(r, c, &args);
+    (code, format!("{out}{err}"))
+}
+
+#[test]
+fn the_report_shows_every_stage_the_heat_map_peak_and_the_failing_pixels() {
+    let (d, r, c) = perturbed("report");
+    let rep = d.join("report");
+    let (code, out) = check_strict_final(&r, &c, &["--report", rep.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    let names = stage_names(&r);
+    assert_eq!(names.len(), 8);
+    for (k, n) in names.iter().enumerate() {
+        assert!(
+            html.contains(&format!("<a href=\"#stage-{k}\">{n}</a>")),
+            "{n} not linked"
+        );
+        assert!(
+            html.contains(&format!("id=\"stage-{k}\"")),
+            "{n} has no section"
+        );
+        for part in ["reference", "candidate", "difference", "mask"] {
+            let file = format!("{k:02}-{n}-{part}.png");
+            assert!(
+                html.contains(&format!("src=\"{file}\"")),
+                "{file} not shown"
+            );
+            assert!(rep.join(&file).is_file(), "{file} not written");
+        }
+    }
+    let k = names.iter().position(|n| n == "final").unwrap();
+
+    // Heat map: white (the largest difference) at (20, 12); at (5, 5) the
+    // difference 0.1 of the scale 0.5 is level 765 · 0.2 = 153 of the ramp
+    // black → red → yellow → white, red 153 (± 1 for the f32 sums); every
+    // other pixel black.
+    let heat = image::open(rep.join(format!("{k:02}-final-difference.png")))
+        .unwrap()
+        .to_rgb8();
+    assert_eq!(heat.dimensions(), (40, 30));
+    for (x, y, p) in heat.enumerate_pixels() {
+        match (x, y) {
+            (20, 12) => assert_eq!(p.0, [255, 255, 255]),
+            (5, 5) => assert!(
+                (152..=154).contains(&p.0[0]) && p.0[1] == 0 && p.0[2] == 0,
+                "{p:?}"
+            ),
+            _ => assert_eq!(p.0, [0, 0, 0], "({x}, {y})"),
+        }
+    }
+    assert!(
+        html.contains("0.5 (white)"),
+        "the scale's top is not printed"
+    );
+
+    // Mask: red exactly on the 3 × 3 pixels around (20, 12).
+    let mask = image::open(rep.join(format!("{k:02}-final-mask.png")))
+        .unwrap()
+        .to_rgb8();
+    for (x, y, p) in mask.enumerate_pixels() {
+        let fails = (19..=21).contains(&x) && (11..=13).contains(&y);
+        assert_eq!(
+            p.0,
+            if fails { [255, 0, 0] } else { [0, 200, 0] },
+            "({x}, {y})"
+        );
+    }
+    // An unchanged stage: an all-green mask and a black heat map.
+    let j = names.iter().position(|n| n == "diffuse").unwrap();
+    let mask = image::open(rep.join(format!("{j:02}-diffuse-mask.png")))
+        .unwrap()
+        .to_rgb8();
+    assert!(mask.pixels().all(|p| p.0 == [0, 200, 0]));
+    let heat = image::open(rep.join(format!("{j:02}-diffuse-difference.png")))
+        .unwrap()
+        .to_rgb8();
+    assert!(heat.pixels().all(|p| p.0 == [0, 0, 0]));
+
+    // Worst pixels of `final`: (20, 12) first, then (5, 5), nothing else.
+    let section = &html[html.find(&format!("id=\"stage-{k}\"")).unwrap()..];
+    let section = &section[..section.find("<h2").unwrap_or(section.len())];
+    let rows: Vec<&str> = section
+        .lines()
+        .filter(|l| l.starts_with("<tr><td>") && !l.contains("<th>"))
+        .collect();
+    assert_eq!(rows.len(), 2, "{section}");
+    assert!(rows[0].starts_with("<tr><td>1</td><td>20</td><td>12</td><td>0</td>"));
+    assert!(rows[1].starts_with("<tr><td>2</td><td>5</td><td>5</td><td>0</td>"));
+}
+
+/// Is `xml` a sequence of properly nested elements (a minimal structural
+/// check: every start tag closed by its own end tag, in order)?
+fn balanced(xml: &str) -> bool {
+    let mut stack: Vec<String> = Vec::new();
+    let mut rest = xml;
+    while let Some(i) = rest.find('<') {
+        let Some(j) = rest[i..].find('>') else {
+            return false;
+        };
+        let tag = &rest[i + 1..i + j];
+        rest = &rest[i + j + 1..];
+        if tag.starts_with('?') {
+            continue;
+        }
+        let name = |t: &str| t.split_whitespace().next().unwrap_or("").to_string();
+        if let Some(end) = tag.strip_prefix('/') {
+            if stack.pop() != Some(name(end)) {
+                return false;
+            }
+        } else if !tag.ends_with('/') {
+            stack.push(name(tag));
+        }
+    }
+    stack.is_empty()
+}
+
+#[test]
+fn the_minimal_xml_check_refuses_crossed_and_unclosed_tags() {
+    assert!(balanced("<?xml?><a><b/><c x=\"1\"></c></a>"));
+    assert!(!balanced("<a><b></a></b>"));
+    assert!(!balanced("<a>"));
+}
+
+/// JUnit: one test case per stage, a `<failure` on `final` alone with the
+/// failing count and the worst pixel; a stage renamed to `spec<&"'>` in
+/// both manifests comes out escaped, and the file parses as XML.
+#[test]
+fn the_junit_file_has_a_testcase_per_stage_and_failures_on_failing_ones() {
+    let (d, r, c) = perturbed("junit");
+    let (odd_json, odd) = (r#"spec<&\"'>"#, "spec<&\"'>");
+    for dir in [&r, &c] {
+        let m = std::fs::read_to_string(dir.join("manifest.json")).unwrap();
+        let m = m.replace(
+            "\"name\": \"specular\"",
+            &format!("\"name\": \"{odd_json}\""),
+        );
+        std::fs::write(dir.join("manifest.json"), m).unwrap();
+    }
+    let xml_path = d.join("check.xml");
+    let (code, out) = check_strict_final(&r, &c, &["--junit", xml_path.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}");
+    let xml = std::fs::read_to_string(&xml_path).unwrap();
+    let names = stage_names(&r);
+    assert!(names.iter().any(|n| n == odd));
+    assert!(xml.contains("<testsuite name=\"sylva check\" tests=\"8\" failures=\"1\">"));
+    assert_eq!(xml.matches("<testcase ").count(), names.len());
+    assert_eq!(xml.matches("<failure").count(), 1);
+    assert!(
+        xml.contains("name=\"spec&lt;&amp;&quot;&apos;&gt;\""),
+        "{xml}"
+    );
+    for n in names.iter().filter(|n| n.as_str() != odd) {
+        let open = format!("<testcase classname=\"sylva.check\" name=\"{n}\"");
+        let at = xml.find(&open).unwrap_or_else(|| panic!("{n}: {xml}"));
+        let case = &xml[at..];
+        let case = &case[..case[1..].find("<testcase").map_or(case.len(), |i| i + 1)];
+        assert_eq!(case.contains("<failure"), n == "final", "{case}");
+        if n == "final" {
+            assert!(case.contains("9 of 1200 pixels"), "{case}");
+            assert!(case.contains("(20, 12, channel 0:"), "{case}");
+        }
+    }
+    assert!(balanced(&xml), "{xml}");
+    let parsed = Command::new("python3")
+        .args([
+            "-c",
+            "import xml.dom.minidom,sys; d=xml.dom.minidom.parse(sys.argv[1]); \
+             print(len(d.getElementsByTagName('testcase')), d.getElementsByTagName('testcase')[0].getAttribute('classname'))",
+            xml_path.to_str().unwrap(),
+        ])
+        .output();
+    if let Ok(p) = parsed {
+        assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+        assert_eq!(String::from_utf8_lossy(&p.stdout).trim(), "8 sylva.check");
+    }
+}

@@ -22,7 +22,7 @@ const USAGE: &str = "usage:
   sylva bench SCENE [--runs N] [--width W] [--height H] [--set KEY=VALUE]...
   sylva compare REFERENCE CANDIDATE [--method exact|threshold|ulp|position|fuzzy]
         [--threshold T] [--max-failing N|P%] [--ulps N] [--radius R] [--mask FILE.png]
-  sylva check REFERENCE_DIR CANDIDATE_DIR [--json]
+  sylva check REFERENCE_DIR CANDIDATE_DIR [--json] [--report DIR] [--junit FILE.xml]
         [--stage NAME --method M [--threshold T] [--radius R | --ulps N] [--max-failing N|P%]]...
   sylva vectors [--out DIR]
   sylva tradeoff (SCENE --knob KNOB [--values a,b,c] | --all) [--out DIR] [--set KEY=VALUE]...";
@@ -522,6 +522,8 @@ fn check_cmd(args: &[String]) -> Result<bool, Usage> {
     use sylva::compare::{check, Override};
     let mut dirs = Vec::new();
     let mut json = false;
+    let mut report: Option<PathBuf> = None;
+    let mut junit: Option<PathBuf> = None;
     let mut overrides: Vec<Override> = Vec::new();
     let mut i = 0;
     let value = |i: usize, flag: &str| -> Result<String, Usage> {
@@ -539,6 +541,15 @@ fn check_cmd(args: &[String]) -> Result<bool, Usage> {
         let a = args[i].as_str();
         match a {
             "--json" => json = true,
+            "--report" | "--junit" => {
+                let v = PathBuf::from(value(i, a)?);
+                if a == "--report" {
+                    report = Some(v);
+                } else {
+                    junit = Some(v);
+                }
+                i += 1;
+            }
             "--stage" => {
                 overrides.push(Override {
                     stage: value(i, a)?,
@@ -600,6 +611,17 @@ fn check_cmd(args: &[String]) -> Result<bool, Usage> {
     }
     let verdicts = check(&dirs[0], &dirs[1], &overrides)?;
     let all = verdicts.iter().all(|v| v.pass);
+    if let Some(dir) = &report {
+        let at = sylva::check_report::write_report(dir, &dirs[0], &dirs[1], &verdicts)?;
+        eprintln!(
+            "sylva: wrote the report {}",
+            at.join("index.html").display()
+        );
+    }
+    if let Some(file) = &junit {
+        sylva::check_report::write_junit(file, &verdicts)?;
+        eprintln!("sylva: wrote {}", file.display());
+    }
     if json {
         let rows: Vec<serde_json::Value> = verdicts
             .iter()
