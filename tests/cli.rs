@@ -233,8 +233,9 @@ fn bench_reports_stages_counts_and_memory() {
     }
 }
 
-/// `sylva tradeoff`: a sweep writes its CSV (one row per value, the
-/// reference stated), its SVG plot, its images and the index page.
+/// `sylva tradeoff`: a sweep writes its CSV (one row per value, nothing
+/// else), its reference in `sweep.json`, its SVG plot, its images, their
+/// difference heat maps and the index page.
 #[test]
 fn tradeoff_writes_csv_plot_images_and_index() {
     let dir = temp_dir("tradeoff");
@@ -263,17 +264,48 @@ fn tradeoff_writes_csv_plot_images_and_index() {
         lines[1].starts_with("1,") && lines[2].starts_with("0.5,"),
         "{csv}"
     );
-    assert!(lines[3].starts_with("# reference: step=0.0625"), "{csv}");
+    // Plain CSV: no comment line, every row has the header's field count.
+    assert_eq!(lines.len(), 3, "{csv}");
+    for l in &lines {
+        assert_eq!(l.split(',').count(), 9, "{l}");
+    }
+    let json = std::fs::read_to_string(dir.join("texel-step/sweep.json")).unwrap();
+    assert!(
+        json.contains("\"reference\": {\"step\": \"0.0625\"}"),
+        "{json}"
+    );
     // The finer step is nearer the reference.
     let rmse = |l: &str| l.split(',').nth(2).unwrap().parse::<f64>().unwrap();
     assert!(rmse(lines[2]) < rmse(lines[1]), "{csv}");
-    assert!(std::fs::read_to_string(dir.join("texel-step/plot.svg"))
-        .unwrap()
-        .starts_with("<svg"));
+    let svg = std::fs::read_to_string(dir.join("texel-step/plot.svg")).unwrap();
+    assert!(svg.starts_with("<svg"));
+    assert!(svg.contains("seconds (log scale)"), "{svg}");
+    assert!(svg.contains("RMSE against the reference"), "{svg}");
+    // The heat maps: the image's size, white at the sweep's largest
+    // difference, and black only where the image equals the reference.
+    let (_, _, reference) = read_png(&dir.join("texel-step/reference.png"));
+    let mut white = false;
+    for v in ["1", "0.5"] {
+        let (w, h, heat) = read_png(&dir.join(format!("texel-step/diff-{v}.png")));
+        assert_eq!((w, h), (40, 30));
+        let (_, _, fin) = read_png(&dir.join(format!("texel-step/final-{v}.png")));
+        for (i, p) in heat.chunks(3).enumerate() {
+            white |= p == [255, 255, 255];
+            if p == [0, 0, 0] {
+                assert_eq!(
+                    fin[3 * i..3 * i + 3],
+                    reference[3 * i..3 * i + 3],
+                    "pixel {i}"
+                );
+            }
+        }
+    }
+    assert!(white, "no pixel at the top of the scale");
     for f in [
         "texel-step/final-1.png",
         "texel-step/final-0.5.png",
         "texel-step/reference.png",
+        "texel-step/diff-scale.svg",
         "index.html",
     ] {
         assert!(dir.join(f).is_file(), "{f}");
@@ -362,8 +394,9 @@ fn supersample_is_the_box_filter_of_the_larger_render() {
 /// A paired sweep (`far-tree --knob distance`): both of its sweeps run, each
 /// value's reference is rendered at that value (`reference-<v>.png`), the
 /// errors are measured inside the tree's box (the `region` column, inside
-/// the image and around its centre column), and the two sweeps share one
-/// comparison plot with two curves.
+/// the image and around its centre column; `sweep.json` says so), each
+/// value has its heat map, and the two sweeps share one comparison plot
+/// with two curves.
 #[test]
 fn paired_sweeps_measure_inside_the_tree_and_compare() {
     let dir = temp_dir("paired");
@@ -400,8 +433,15 @@ fn paired_sweeps_measure_inside_the_tree_and_compare() {
             x0 < 24 && 24 < x1 && x1 <= 48 && y0 < y1 && y1 <= 36,
             "{row}"
         );
-        assert!(csv.contains("at each distance; errors inside the tree's screen box"));
+        assert_eq!(csv.lines().count(), 2, "{csv}");
+        let json = std::fs::read_to_string(dir.join(id).join("sweep.json")).unwrap();
+        assert!(json.contains("\"paired\": true"), "{json}");
+        assert!(
+            json.contains("\"errors_in\": \"the tree's screen box"),
+            "{json}"
+        );
         assert!(dir.join(id).join("reference-100.png").exists());
+        assert!(dir.join(id).join("diff-100.png").exists());
     }
     let svg = std::fs::read_to_string(dir.join("compare-distance-far-tree.svg")).unwrap();
     assert_eq!(svg.matches("<polyline").count(), 2, "{svg}");
