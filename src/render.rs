@@ -26,6 +26,8 @@ use crate::settings::Settings;
 use crate::stages::{
     render_landscape, render_section1, render_section2, render_section3, resolve_supersample, Stage,
 };
+use alloc::format;
+use alloc::string::String;
 use alloc::vec::Vec;
 
 /// A scene built for its technique.
@@ -121,6 +123,80 @@ impl BuiltScene {
     }
 }
 
+/// The work bound: a setting that would make more samples than this on one
+/// crossing of one texel box or texcell (`step`, `shadow-step`) is refused
+/// before any ray. The defaults make about 10²; the converged references of
+/// the trade-off sweeps about 10³; beyond 10⁶ a render of a built-in scene
+/// takes hours.
+pub const MAX_SAMPLES_PER_CROSSING: f64 = 1e6;
+
+impl BuiltScene {
+    /// The largest number of samples one crossing of one box can take with
+    /// `settings`, as `(samples, knob)`: a box's bounding diagonal over its
+    /// step (`step × ` its smallest voxel edge for texels and texcells,
+    /// `shadow-step × ` it for §2 shadow rays). `None` without media.
+    pub fn samples_per_crossing(&self, settings: &Settings) -> Option<(f64, &'static str)> {
+        let mut worst: Option<(f64, &'static str)> = None;
+        let mut consider = |n: f64, knob: &'static str| {
+            let n = if n.is_finite() { n } else { f64::INFINITY };
+            if worst.is_none_or(|(w, _)| n > w) {
+                worst = Some((n, knob));
+            }
+        };
+        if let Some(t) = self.texels() {
+            for b in &t.boxes {
+                let Some(grid) = t.grids.get(b.grid) else {
+                    continue;
+                };
+                let a = b.aabb();
+                let diag = (a.hi - a.lo).length() as f64;
+                let e = b.smallest_voxel_edge(grid) as f64;
+                consider(diag / (settings.step as f64 * e), "step");
+                consider(diag / (settings.shadow_step as f64 * e), "shadow-step");
+            }
+        }
+        if let Some(v) = self.volumes() {
+            for c in &v.cells {
+                let Some(vol) = v.volumes.get(c.volume) else {
+                    continue;
+                };
+                let a = c.aabb();
+                let diag = (a.hi - a.lo).length() as f64;
+                let edges =
+                    [c.axes.x_axis, c.axes.y_axis, c.axes.z_axis].map(|x| x.length() as f64);
+                let e = edges[0].min(edges[1]).min(edges[2]) / vol.levels[0].n as f64;
+                consider(diag / (settings.step as f64 * e), "step");
+            }
+        }
+        worst
+    }
+
+    /// Refuse `settings` whose [`BuiltScene::samples_per_crossing`] is over
+    /// [`MAX_SAMPLES_PER_CROSSING`], naming the knob that makes it large.
+    pub fn check_work(&self, settings: &Settings) -> Result<(), Error> {
+        if settings.cylinders {
+            return Ok(());
+        }
+        match self.samples_per_crossing(settings) {
+            Some((n, knob)) if !(n <= MAX_SAMPLES_PER_CROSSING) => {
+                let value = if knob == "step" {
+                    settings.step
+                } else {
+                    settings.shadow_step
+                };
+                Err(Error::BadSetting {
+                    key: String::from(knob),
+                    value: format!("{value}"),
+                    reason: format!(
+                        "it makes about {n:.1e} samples on one crossing of one box (the limit is {MAX_SAMPLES_PER_CROSSING:.0e}); raise `{knob}`"
+                    ),
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// Everything one render gives.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Render {
@@ -137,7 +213,8 @@ pub const BUILT: &str = "scene built";
 
 /// Render the built-in scene `name` with `settings`: the scene is built at
 /// the sampled size (`supersample` × `width`, `height`), every stage of its
-/// technique rendered, and `final` box-filtered back to `width × height`
+/// technique rendered (after the work bound, [`BuiltScene::check_work`]),
+/// and `final` box-filtered back to `width × height`
 /// (`spec/decisions.md`, supersampling). `progress` hears [`BUILT`], then
 /// each stage's name as it is done.
 pub fn render(
@@ -147,6 +224,7 @@ pub fn render(
 ) -> Result<Render, Error> {
     let sampled = settings.sampled()?;
     let scene = BuiltScene::build(name, &sampled)?;
+    scene.check_work(&sampled)?;
     progress(BUILT);
     let stages = scene.stages(&sampled, progress)?;
     let stages = resolve_supersample(

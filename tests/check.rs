@@ -496,3 +496,47 @@ fn the_junit_file_has_a_testcase_per_stage_and_failures_on_failing_ones() {
         assert_eq!(String::from_utf8_lossy(&p.stdout).trim(), "8 sylva.check");
     }
 }
+
+/// The work bound: a step that would make more than a million samples on
+/// one crossing of one box is refused before any ray, naming the knob
+/// (exit 2, nothing written); the defaults make about a hundred.
+#[test]
+fn absurd_steps_are_refused_before_rendering() {
+    let d = tmp("work");
+    for (scene, knob) in [
+        ("pine", "step"),
+        ("needle-bundle", "shadow-step"),
+        ("overlap", "step"),
+    ] {
+        let out = d.join(scene);
+        let set = format!("{knob}=1e-9");
+        let o = sylva(&[
+            "render",
+            scene,
+            "--out",
+            out.to_str().unwrap(),
+            "--width",
+            "16",
+            "--height",
+            "12",
+            "--set",
+            &set,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{scene}: {err}");
+        assert!(
+            err.contains(&format!("setting '{knob}'")) && err.contains("samples on one crossing"),
+            "{err}"
+        );
+        assert!(!out.join(scene).exists(), "{scene}: nothing is written");
+    }
+    let mut s = sylva::scenes::default_settings("needle-bundle").unwrap();
+    s.apply("width", "16").unwrap();
+    s.apply("height", "12").unwrap();
+    let built = sylva::render::BuiltScene::build("needle-bundle", &s).unwrap();
+    let (n, _) = built.samples_per_crossing(&s).unwrap();
+    assert!(
+        (10.0..1e3).contains(&n),
+        "defaults make {n} samples per crossing"
+    );
+}
