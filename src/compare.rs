@@ -86,10 +86,15 @@ pub enum Method {
     /// Floats within `ulps` units in the last place (NaN equals NaN); 8-bit values within `ulps`.
     Ulp(u32),
     /// A pixel passes when some pixel within `radius` in the other image
-    /// matches it within `threshold`, checked in both directions.
+    /// matches it within `threshold`, checked in both directions (for ID
+    /// buffers and masks, with threshold 0).
     Position(u32),
-    /// Both images box-blurred with radius `r` (a (2r+1)² mean, clamped at
-    /// the borders), then compared within `threshold`.
+    /// The smallest difference within the radius (the fuzzy compare of the
+    /// Khronos conformance tests): a pixel passes when, in both directions,
+    /// some pixel within `radius` of it in the other image is within
+    /// `threshold` in every channel. A pixel that passes `threshold` passes
+    /// this (its own position is in its neighbourhood), so this method never
+    /// fails a pixel that `threshold` (or `exact`) passes.
     Fuzzy(u32),
 }
 
@@ -149,28 +154,6 @@ fn pixel_match(
     (0..r.channels).all(|k| values_match(r.at(rx, ry, k), c.at(cx, cy, k), method, threshold))
 }
 
-fn blur(p: &Picture, r: u32) -> Picture {
-    let mut out = p.clone();
-    let (w, h) = (p.width as i64, p.height as i64);
-    for y in 0..h {
-        for x in 0..w {
-            for k in 0..p.channels {
-                let (mut s, mut n) = (0.0f64, 0.0f64);
-                for dy in -(r as i64)..=r as i64 {
-                    for dx in -(r as i64)..=r as i64 {
-                        let (xx, yy) = ((x + dx).clamp(0, w - 1), (y + dy).clamp(0, h - 1));
-                        s += p.at(xx as u32, yy as u32, k) as f64;
-                        n += 1.0;
-                    }
-                }
-                out.data[((y * w + x) as usize) * p.channels as usize + k as usize] =
-                    (s / n) as f32;
-            }
-        }
-    }
-    out
-}
-
 /// Compare `candidate` with `reference`.
 pub fn compare(
     reference: &Picture,
@@ -222,15 +205,12 @@ pub fn compare(
     } else {
         20.0 * math::log10_64(peak / rmse)
     };
-    let (r, c) = match method {
-        Method::Fuzzy(radius) => (blur(reference, radius), blur(candidate, radius)),
-        _ => (reference.clone(), candidate.clone()),
-    };
+    let (r, c) = (reference, candidate);
     let mut pass_mask = std::vec![true; (w * h) as usize];
     for y in 0..h {
         for x in 0..w {
             let ok = match method {
-                Method::Position(radius) => {
+                Method::Position(radius) | Method::Fuzzy(radius) => {
                     let near = |a: &Picture, b: &Picture| {
                         let rr = radius as i64;
                         (-rr..=rr).any(|dy| {
@@ -251,9 +231,9 @@ pub fn compare(
                             })
                         })
                     };
-                    near(&r, &c) && near(&c, &r)
+                    near(r, c) && near(c, r)
                 }
-                _ => pixel_match(&r, &c, (x, y), (x, y), method, threshold),
+                _ => pixel_match(r, c, (x, y), (x, y), method, threshold),
             };
             pass_mask[(y * w + x) as usize] = ok;
         }

@@ -80,9 +80,11 @@ fn a_candidate_equal_to_the_reference_passes_every_stage() {
 }
 
 /// One value of `final` raised by 0.5: the recommended fuzzy comparison
-/// (radius 1, 0.02) sees 0.5/9 ≈ 0.056 in the 3 × 3 pixels around it, 9
-/// failing of 1200 = 0.75 % ≤ 1 %: pass; `exact` sees that one pixel: fail,
-/// and names it with both values.
+/// (radius 1, 0.02: the smallest difference within the radius) fails that
+/// one pixel only (no value of the image comes within 0.02 of the raised
+/// one: every channel stays below 0.95), 1 of 1200 ≤ 1 %: pass; `exact`
+/// sees the same pixel with no failing pixel allowed: fail, and names it
+/// with both values.
 #[test]
 fn one_changed_pixel_fails_exact_and_passes_the_recommended_fuzzy() {
     let d = tmp("pixel");
@@ -98,7 +100,7 @@ fn one_changed_pixel_fails_exact_and_passes_the_recommended_fuzzy() {
     let (code, out, _) = check(&r, &c, &[]);
     assert_eq!(code, 0, "{out}");
     let final_row = row(&out, "final");
-    assert!(final_row.contains("9 (0.75%)"), "{final_row}");
+    assert!(final_row.contains("1 (0.08%)"), "{final_row}");
     assert!(final_row.contains("(20, 12, 0:"), "{final_row}");
     let (code, out, _) = check(&r, &c, &["--stage", "final", "--method", "exact"]);
     assert_eq!(code, 1, "{out}");
@@ -302,9 +304,11 @@ fn perturbed(name: &str) -> (PathBuf, PathBuf, PathBuf) {
 }
 
 /// Check with `final` at the recommended fuzzy comparison (radius 1, 0.02)
-/// but no failing pixel allowed: for [`perturbed`], 0.5/9 ≈ 0.056 > 0.02
-/// in the 3 × 3 pixels around (20, 12), 0.1/9 ≈ 0.011 ≤ 0.02 around
-/// (5, 5), so exactly those 9 pixels fail and `final` alone fails.
+/// but no failing pixel allowed: for [`perturbed`], the two raised pixels
+/// (20, 12) by 0.5 and (5, 5) by 0.1 find no value within 0.02 of theirs
+/// in their neighbourhoods (the image stays below 0.95; (5, 5) lies in the
+/// uniform sky), every other pixel matches itself: exactly those 2 pixels
+/// fail and `final` alone fails.
 fn check_strict_final(r: &Path, c: &Path, extra: &[&str]) -> (i32, String) {
     let mut args = vec![
         "--stage",
@@ -375,12 +379,12 @@ fn the_report_shows_every_stage_the_heat_map_peak_and_the_failing_pixels() {
         "the scale's top is not printed"
     );
 
-    // Mask: red exactly on the 3 × 3 pixels around (20, 12).
+    // Mask: red exactly on the two raised pixels.
     let mask = image::open(rep.join(format!("{k:02}-final-mask.png")))
         .unwrap()
         .to_rgb8();
     for (x, y, p) in mask.enumerate_pixels() {
-        let fails = (19..=21).contains(&x) && (11..=13).contains(&y);
+        let fails = (x, y) == (20, 12) || (x, y) == (5, 5);
         assert_eq!(
             p.0,
             if fails { [255, 0, 0] } else { [0, 200, 0] },
@@ -478,7 +482,7 @@ fn the_junit_file_has_a_testcase_per_stage_and_failures_on_failing_ones() {
         let case = &case[..case[1..].find("<testcase").map_or(case.len(), |i| i + 1)];
         assert_eq!(case.contains("<failure"), n == "final", "{case}");
         if n == "final" {
-            assert!(case.contains("9 of 1200 pixels"), "{case}");
+            assert!(case.contains("2 of 1200 pixels"), "{case}");
             assert!(case.contains("(20, 12, channel 0:"), "{case}");
         }
     }

@@ -219,24 +219,64 @@ fn nan_and_ulps() {
     assert_eq!(ulp_distance(f32::NAN, f32::NAN), 0);
 }
 
-/// Fuzzy: ±2 noise on alternate pixels fails `threshold 1` everywhere it is,
-/// but a radius-1 blur averages it to within 1.
+/// Fuzzy is the smallest difference within the radius: an edge shifted by
+/// one pixel passes (every pixel finds its value next to it), noise that
+/// `threshold` fails fails it too (no neighbour is within reach), and on
+/// random pairs it never fails a pixel that `threshold` passes.
 #[test]
-fn fuzzy_tolerates_fine_noise() {
-    let w = 9;
-    let r = Picture {
+fn fuzzy_tolerates_edge_shifts_not_noise() {
+    let w = 9u32;
+    let flat = |f: &dyn Fn(u32, u32) -> f32| Picture {
         width: w,
         height: w,
         channels: 1,
-        data: vec![100.0; (w * w) as usize],
-        float: false,
+        data: (0..w * w).map(|i| f(i % w, i / w)).collect(),
+        float: true,
     };
-    let mut c = r.clone();
-    for (i, v) in c.data.iter_mut().enumerate() {
-        *v += if i % 2 == 0 { 2.0 } else { -2.0 };
+    let edge = flat(&|x, _| if x < 4 { 0.2 } else { 0.8 });
+    let shifted = flat(&|x, _| if x < 5 { 0.2 } else { 0.8 });
+    assert_eq!(
+        compare(&edge, &shifted, Method::Threshold, 0.01)
+            .unwrap()
+            .failing,
+        9
+    );
+    assert_eq!(
+        compare(&edge, &shifted, Method::Fuzzy(1), 0.01)
+            .unwrap()
+            .failing,
+        0
+    );
+    let noisy = flat(&|x, y| 0.5 + if (x + y) % 2 == 0 { 0.2 } else { -0.2 });
+    let mid = flat(&|_, _| 0.5);
+    assert_eq!(
+        compare(&mid, &noisy, Method::Fuzzy(1), 0.1)
+            .unwrap()
+            .failing,
+        81
+    );
+    let mut rng = sylva::rng::Pcg32::new(5, 11);
+    for _ in 0..20 {
+        let a = Picture {
+            data: (0..w * w).map(|_| rng.next_f32()).collect(),
+            ..mid.clone()
+        };
+        let mut rng2 = sylva::rng::Pcg32::new(rng.next_u32() as u64, 3);
+        let b = Picture {
+            data: a
+                .data
+                .iter()
+                .map(|v| v + (rng2.next_f32() - 0.5) * 0.2)
+                .collect(),
+            ..a.clone()
+        };
+        let t = compare(&a, &b, Method::Threshold, 0.05).unwrap();
+        let f = compare(&a, &b, Method::Fuzzy(1), 0.05).unwrap();
+        for (pt, pf) in t.pass_mask.iter().zip(&f.pass_mask) {
+            assert!(!pt || *pf, "fuzzy failed a pixel threshold passed");
+        }
+        assert!(f.failing <= t.failing);
     }
-    assert!(compare(&r, &c, Method::Threshold, 1.0).unwrap().failing > 70);
-    assert_eq!(compare(&r, &c, Method::Fuzzy(1), 1.0).unwrap().failing, 0);
 }
 
 #[test]

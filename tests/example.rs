@@ -75,11 +75,12 @@ fn second_render_passes_and_one_perturbed_final_value_fails_nine_pixels() {
     let vs = compare::check(&reference, &candidate, &[]).unwrap();
     let f = verdict(&vs, "final");
     assert_eq!((f.method.as_str(), f.threshold), ("fuzzy", 0.02));
-    // Fuzzy radius 1: each pixel of the 3×3 block around (40, 30) has the
-    // changed value once in its 3×3 mean, so its blurred channel moves by
-    // 0.5 / 9 ≈ 0.056 > 0.02; every other pixel's mean leaves it out.
-    assert_eq!(f.report.failing, 9);
-    // 9 of 4800 is within the 1 % (48 pixels) allowed.
+    // Fuzzy radius 1 (the smallest difference within the radius): the
+    // raised pixel finds no value within 0.02 of its own among its
+    // neighbours (overlap's final stays below 0.95), every other pixel
+    // matches itself.
+    assert_eq!(f.report.failing, 1);
+    // 1 of 4800 is within the 1 % (48 pixels) allowed.
     assert_eq!(f.max_failing, "1%");
     assert!(f.pass);
     let (wx, wy, wc, a, b) = f.worst.unwrap();

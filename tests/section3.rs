@@ -719,24 +719,35 @@ fn volume_check_texcells_are_sheared_to_the_slope() {
     assert_ne!(scene.cells[0].volume, scene.cells[1].volume);
 }
 
-/// The box blur of the fuzzy comparison (the mean of the (2r+1)² pixels
-/// around each, edges clamped), in f64, per channel of an RGB image.
-fn box_blur(img: &[f32], w: usize, h: usize, r: i64) -> Vec<f64> {
-    let mut out = vec![0.0; img.len()];
+/// The fuzzy comparison's per-pixel error, in f64 for an RGB image: the
+/// smallest, over the pixels within radius `r` of the other image, of the
+/// largest channel difference, taken both ways and the larger kept (a pixel
+/// fails the comparison when this exceeds its threshold).
+fn fuzzy_error(a: &[f32], b: &[f32], w: usize, h: usize, r: i64) -> Vec<f64> {
+    let one_way = |a: &[f32], b: &[f32], x: i64, y: i64| {
+        let mut best = f64::INFINITY;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (xx, yy) = (x + dx, y + dy);
+                if xx < 0 || yy < 0 || xx >= w as i64 || yy >= h as i64 {
+                    continue;
+                }
+                let (p, q) = (
+                    (y as usize * w + x as usize) * 3,
+                    (yy as usize * w + xx as usize) * 3,
+                );
+                let d = (0..3)
+                    .map(|ch| (a[p + ch] as f64 - b[q + ch] as f64).abs())
+                    .fold(0.0, f64::max);
+                best = best.min(d);
+            }
+        }
+        best
+    };
+    let mut out = Vec::with_capacity(w * h);
     for y in 0..h as i64 {
         for x in 0..w as i64 {
-            for ch in 0..3 {
-                let mut sum = 0.0;
-                for dy in -r..=r {
-                    for dx in -r..=r {
-                        let xx = (x + dx).clamp(0, w as i64 - 1) as usize;
-                        let yy = (y + dy).clamp(0, h as i64 - 1) as usize;
-                        sum += img[(yy * w + xx) * 3 + ch] as f64;
-                    }
-                }
-                out[(y as usize * w + x as usize) * 3 + ch] =
-                    sum / ((2 * r + 1) * (2 * r + 1)) as f64;
-            }
+            out.push(one_way(a, b, x, y).max(one_way(b, a, x, y)));
         }
     }
     out
@@ -744,8 +755,8 @@ fn box_blur(img: &[f32], w: usize, h: usize, r: i64) -> Vec<f64> {
 
 /// A15's tie rule shows in `final` beyond the recommended fuzzy comparison
 /// (radius 1, 0.02, 1 %): `volume-check` with its two coincident crowns'
-/// indices swapped (green first) differs, after the blur, by more than 0.02
-/// at more than 1 % of the pixels. Nothing else changes: the crowns have the
+/// indices swapped (green first) differs, by the fuzzy comparison's
+/// neighbourhood rule, by more than 0.02 at more than 1 % of the pixels. Nothing else changes: the crowns have the
 /// same density, so `terrain` and `opacity` are bit for bit the same, and
 /// with `α` equal at each tie the difference is `Σ T·α²·(c₀ − c₁)`: red
 /// first can only have more red and less green.
@@ -770,19 +781,12 @@ fn volume_check_tie_order_changes_final_beyond_the_fuzzy_tolerance() {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0f32, f32::max);
     let (w, h) = (s.width as usize, s.height as usize);
-    let (ba, bb) = (box_blur(&fa, w, h, 1), box_blur(&fb, w, h, 1));
-    let mut failing = 0;
-    let mut worst = 0.0f64;
-    for p in 0..w * h {
-        let d = (0..3)
-            .map(|ch| (ba[p * 3 + ch] - bb[p * 3 + ch]).abs())
-            .fold(0.0, f64::max);
-        worst = worst.max(d);
-        failing += (d > 0.02) as usize;
-    }
+    let errors = fuzzy_error(&fa, &fb, w, h, 1);
+    let failing = errors.iter().filter(|&&e| e > 0.02).count();
+    let worst = errors.iter().copied().fold(0.0, f64::max);
     let fraction = failing as f64 / (w * h) as f64;
     eprintln!(
-        "tie order swapped: final differs by up to {raw} (raw), {worst:.4} after the blur; {failing} of {} pixels ({:.2} %) beyond 0.02",
+        "tie order swapped: final differs by up to {raw} (raw), {worst:.4} by the fuzzy rule (radius 1); {failing} of {} pixels ({:.2} %) beyond 0.02",
         w * h,
         100.0 * fraction
     );
