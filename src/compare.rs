@@ -463,23 +463,9 @@ pub fn check(
         let m = method_named(&method, param)?;
         let report = compare(&r, &c, m, threshold)?;
         let pass = MaxFailing::parse(&max_failing)?.allows(report.failing, report.pixels);
-        let mut worst: Option<(u32, u32, u8, f32, f32)> = None;
-        let mut worst_d = -1.0f64;
-        let ch = r.channels as usize;
-        for (i, (a, b)) in r.data.iter().zip(&c.data).enumerate() {
-            let d = if a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()) {
-                0.0
-            } else if a.is_nan() || b.is_nan() {
-                f64::INFINITY
-            } else {
-                (*a as f64 - *b as f64).abs()
-            };
-            if d > worst_d && d > 0.0 {
-                worst_d = d;
-                let px = (i / ch) as u32;
-                worst = Some((px % r.width, px / r.width, (i % ch) as u8, *a, *b));
-            }
-        }
+        let worst = worst_pixels(&r, &c, 1)?
+            .first()
+            .map(|p| (p.x, p.y, p.channel, p.reference, p.candidate));
         out.push(StageVerdict {
             stage: name,
             method,

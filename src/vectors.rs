@@ -504,13 +504,14 @@ fn family_t1_trilinear(files: &mut Vec<(&'static str, File)>, rng: &mut Pcg32) {
         // a + (b - a)*t; each adds, per component, (1 - t)e_a + t*e_b (its
         // inputs' errors) + 2*eps*|b - a|*t (subtraction, product) +
         // eps*|result| (sum): at most 2.52e-7 for these corners (|coordinates|
-        // up to 1.47). Rounding p_c + t_T moves P2 by at most
-        // sum_j |J_ij|*eps*|q_j| <= 3.4e-8, and P2 - P1 rounds by eps*|d_i|,
-        // so |d(P2 - P1)| <= 6.0e-7. A vector d moved by delta changes
-        // direction by at most 2|delta|/|d|: with |P2 - P1| = 0.035 (the
+        // up to 1.47). Rounding p_c + t_T moves world(p_c + t_T) by at most
+        // sum_j |J_ij|*eps*|q_j| <= 3.4e-8, and the difference d of the two
+        // world points rounds by eps*|d_i|, so |delta d| <= 6.0e-7. A vector
+        // d moved by delta changes direction by at most 2|delta|/|d|: with
+        // |d| = 0.035 (the
         // seeded case, the shortest) that is 3.43e-5; normalising in f32
         // (dot, sqrt, reciprocal, product) adds 4.5 eps: 3.45e-5, so 4e-5.
-        // The cancellation in P2 - P1 is the reason it is far above 1e-6.
+        // The cancellation in that difference is the reason it is far above 1e-6.
         tolerance: "{\"kind\": \"absolute\", \"value\": 4e-5}",
         cases: Vec::new(),
     };

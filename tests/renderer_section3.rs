@@ -129,6 +129,44 @@ fn close(got: Vec3, want: [f64; 3], what: &str) {
     }
 }
 
+/// Density and albedo of [`uniform_row`]'s texcell.
+const RHO: f64 = 0.6;
+const ALBEDO: [f64; 3] = [0.5, 0.4, 0.3];
+
+/// The uniform 2 m texcell of the first closed forms (x, z ∈ [−1, 1],
+/// y ∈ [1, 3], ρ = 0.6, normal `(0, 0.6, 0)`, albedo (0.5, 0.4, 0.3)) seen
+/// by the centre pixel along −z at height `eye_y`.
+fn uniform_row(eye_y: f32) -> VolumePixel {
+    let size = Vec3::splat(2.0);
+    let vol = uniform(
+        16,
+        RHO as f32,
+        Vec3::new(0.0, 0.6, 0.0),
+        Vec3::new(0.5, 0.4, 0.3),
+        size,
+    );
+    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
+    let s = scene(
+        Vec3::new(0.0, eye_y, 10.0),
+        Vec3::new(0.0, eye_y, 0.0),
+        vec![vol],
+        vec![cell],
+    );
+    render(&s, W, H, settings()).unwrap()[CENTRE]
+}
+
+/// The final colour of [`uniform_row`] when every sample's cached
+/// transmittance is `t_sun` and its reflectance `r`: each sample's colour
+/// `c = albedo·(sun·r·t_sun + ambient)`, the ray crosses 2 m:
+/// `c (1 − e^{−2Gρ}) + sky e^{−2Gρ}`.
+fn uniform_row_final(t_sun: f64, r: f64) -> [f64; 3] {
+    let t_view = (-G * RHO * 2.0).exp();
+    core::array::from_fn(|c| {
+        let col = ALBEDO[c] * (SUN[c] * r * t_sun + AMB[c]);
+        col * (1.0 - t_view) + SKY[c] * t_view
+    })
+}
+
 /// A14 + A15: a uniform 2 m texcell (x, z ∈ [−1, 1], y ∈ [1, 3]) seen
 /// horizontally at y = 2.25 under an overhead sun. The light cache point
 /// row at q_y = (2 + ½)/4 = 0.625 is exactly at the ray's height; its value
@@ -140,34 +178,13 @@ fn close(got: Vec3, want: [f64; 3], what: &str) {
 /// is 2 (footprints 0.54–0.65 m against a finest voxel of 0.125 m).
 #[test]
 fn uniform_texcell_under_an_overhead_sun_in_closed_form() {
-    let rho = 0.6f32;
-    let albedo = [0.5, 0.4, 0.3];
-    let size = Vec3::splat(2.0);
-    let vol = uniform(
-        16,
-        rho,
-        Vec3::new(0.0, 0.6, 0.0),
-        Vec3::new(0.5, 0.4, 0.3),
-        size,
-    );
-    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
-    let s = scene(
-        Vec3::new(0.0, 2.25, 10.0),
-        Vec3::new(0.0, 2.25, 0.0),
-        vec![vol],
-        vec![cell],
-    );
-    let px = render(&s, W, H, settings()).unwrap()[CENTRE];
-    let rho = rho as f64;
-    let t_sun = (-G * rho * 0.75).exp();
+    let px = uniform_row(2.25);
+    let t_sun = (-G * RHO * 0.75).exp();
     let (spread, nl) = (0.4, 1.0);
     let r = (1.0 - spread) * nl + spread * 0.5;
     assert!((r - 0.8f64).abs() < 1e-12);
-    let t_view = (-G * rho * 2.0).exp();
-    let want: [f64; 3] = core::array::from_fn(|c| {
-        let col = albedo[c] * (SUN[c] * r * t_sun + AMB[c]);
-        col * (1.0 - t_view) + SKY[c] * t_view
-    });
+    let t_view = (-G * RHO * 2.0).exp();
+    let want = uniform_row_final(t_sun, r);
     close(px.color, want, "final");
     assert!((px.opacity as f64 - (1.0 - t_view)).abs() <= TOL);
     assert_eq!(px.samples, 8);
@@ -303,32 +320,8 @@ fn tilted_voxel_normals_transform_as_covectors_in_a_tall_texcell() {
 /// row's transmittance `e^{−Gρ·0.25}` (the row is 0.25 m under the top).
 #[test]
 fn the_light_cache_is_clamped_beyond_its_outermost_points() {
-    let rho = 0.6f32;
-    let albedo = [0.5, 0.4, 0.3];
-    let size = Vec3::splat(2.0);
-    let vol = uniform(
-        16,
-        rho,
-        Vec3::new(0.0, 0.6, 0.0),
-        Vec3::new(0.5, 0.4, 0.3),
-        size,
-    );
-    let cell = Texcell::new(0, Vec3::new(0.0, 1.0, 0.0), size, 0.0, Vec2::ZERO);
-    let s = scene(
-        Vec3::new(0.0, 2.9, 10.0),
-        Vec3::new(0.0, 2.9, 0.0),
-        vec![vol],
-        vec![cell],
-    );
-    let px = render(&s, W, H, settings()).unwrap()[CENTRE];
-    let rho = rho as f64;
-    let t_sun = (-G * rho * 0.25).exp();
-    let r = 0.6 * 1.0 + 0.4 * 0.5;
-    let t_view = (-G * rho * 2.0).exp();
-    let want: [f64; 3] = core::array::from_fn(|c| {
-        let col = albedo[c] * (SUN[c] * r * t_sun + AMB[c]);
-        col * (1.0 - t_view) + SKY[c] * t_view
-    });
+    let px = uniform_row(2.9);
+    let want = uniform_row_final((-G * RHO * 0.25).exp(), 0.6 * 1.0 + 0.4 * 0.5);
     close(px.color, want, "final");
 }
 

@@ -262,8 +262,8 @@ pub(crate) struct ShadedSample {
 impl Ctx<'_> {
     /// A11: the samples of every box whose bounds the segment `o + t·d`,
     /// `t ∈ [0, tmax]` crosses, `t_k = t0 + (k + ½)Δs` while `t_k < t1`,
-    /// `Δs = step × ` the box's smallest voxel edge; in box order, then `k`.
-    pub(crate) fn march(&self, o: Vec3, d: Vec3, tmax: f32, out: &mut Vec<MarchSample>) {
+    /// `Δs = step × ` the box's smallest voxel edge; given to `visit` in box order, then `k`.
+    pub(crate) fn march(&self, o: Vec3, d: Vec3, tmax: f32, visit: &mut impl FnMut(MarchSample)) {
         for (b, t0, t1) in self.boxes_on(o, d, tmax) {
             let ds = self.ms.step * self.accel.box_edge[b];
             let mut k = 0u32;
@@ -272,7 +272,7 @@ impl Ctx<'_> {
                 if t >= t1 {
                     break;
                 }
-                out.push(MarchSample { t, b, k, ds });
+                visit(MarchSample { t, b, k, ds });
                 k += 1;
             }
         }
@@ -330,10 +330,8 @@ impl Ctx<'_> {
         light: &dyn Fn(Vec3, usize) -> f32,
         out: &mut Vec<crate::media::Sample>,
     ) {
-        let mut marched = Vec::new();
-        self.march(o, d, tmax, &mut marched);
-        for s in &marched {
-            if let Some(sh) = self.shade(s, o + d * s.t, d, light) {
+        self.march(o, d, tmax, &mut |s| {
+            if let Some(sh) = self.shade(&s, o + d * s.t, d, light) {
                 out.push(crate::media::Sample {
                     t: s.t,
                     cell: first_source + s.b as u32,
@@ -343,7 +341,7 @@ impl Ctx<'_> {
                     level: 0,
                 });
             }
-        }
+        });
     }
 }
 
@@ -375,7 +373,7 @@ fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
     let t_hit = hit.map_or(f32::INFINITY, |h| h.t);
     // Gather every texel sample in front of the polygon.
     let mut samples: Vec<MarchSample> = Vec::new();
-    ctx.march(o, d, t_hit, &mut samples);
+    ctx.march(o, d, t_hit, &mut |s| samples.push(s));
     // Front to back; ties by box, then by order of making (V1's rule).
     samples.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.b.cmp(&b.b)));
     let light = |p: Vec3, b: usize| ctx.light_fraction(p, Some(b));
