@@ -56,6 +56,7 @@ pub mod gl;
 #[cfg(feature = "std")]
 pub mod json;
 pub mod landscape;
+pub mod light_grid;
 pub mod lighting;
 pub mod math;
 pub mod media;

@@ -233,6 +233,70 @@ fn skip_boxes() -> Vec<TexelBox> {
     vec![tapered(), sheared, far, bent]
 }
 
+/// A12: Newton with its first step's values computed once per box
+/// (`newton_start`) gives the literal `texel_from_world`'s bits, inside,
+/// outside and on the faces of boxes of every shape, and of the boxes of
+/// the pine and of the landscape's grass.
+#[test]
+fn a12_newton_from_its_stored_start_gives_the_same_bits() {
+    let mut boxes = skip_boxes();
+    boxes.push(cuboid(Vec3::new(2.0, 0.0, -1.0), Vec3::new(0.5, 0.25, 1.0), 0));
+    let mut s = sylva::scenes::default_settings("pine").unwrap();
+    s.apply("texel-resolution", "8").unwrap();
+    let pine = sylva::scenes::build_texels("pine", &s).unwrap();
+    boxes.extend(pine.boxes.iter().step_by(7).cloned());
+    let mut rng = sylva::rng::Pcg32::seeded(23);
+    let mut constant = 0;
+    for b in &boxes {
+        let start = b.newton_start();
+        constant += jacobian_is_constant(&b.corners) as u32;
+        for _ in 0..400 {
+            // Reference points in and around [0, 1]³, some exactly on a face.
+            let mut q = Vec3::new(
+                rng.range(-0.2, 1.2),
+                rng.range(-0.2, 1.2),
+                rng.range(-0.2, 1.2),
+            );
+            if rng.next_f32() < 0.2 {
+                q.x = (q.x > 0.5) as u32 as f32;
+            }
+            let p = b.world_from_texel(q);
+            let want = b.texel_from_world(p).map(|v| v.to_array().map(f32::to_bits));
+            let got = b
+                .texel_from_world_with(&start, p)
+                .map(|v| v.to_array().map(f32::to_bits));
+            assert_eq!(got, want, "box {:?}, point {p}", b.corners[0]);
+        }
+    }
+    // Both kinds of box were among them.
+    assert!(constant >= 2 && (constant as usize) < boxes.len());
+}
+
+/// The Jacobian is constant (the same bits everywhere) for a box whose
+/// edges per axis are the same bits — an axis-aligned cuboid with exact
+/// corners — and not for a tapered box; where it is, `jacobian(q)` at any
+/// point equals the edges.
+#[test]
+fn a12_jacobian_is_constant_exactly_for_boxes_with_equal_edges() {
+    let c = cuboid(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.5, 0.25, 2.0), 0);
+    assert!(jacobian_is_constant(&c.corners));
+    assert!(!jacobian_is_constant(&tapered().corners));
+    let mut rng = sylva::rng::Pcg32::seeded(3);
+    for _ in 0..100 {
+        let q = Vec3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
+        assert_eq!(
+            c.jacobian(q),
+            [Vec3::new(0.5, 0.0, 0.0), Vec3::new(0.0, 0.25, 0.0), Vec3::new(0.0, 0.0, 2.0)]
+        );
+    }
+    // A −0 edge component would become +0 in the blend: not constant.
+    let mut flat = cuboid(Vec3::ZERO, Vec3::ONE, 0);
+    for (i, c) in flat.corners.iter_mut().enumerate() {
+        c.x = if (i >> 1) & 1 == 1 { -0.0 } else { 0.0 };
+    }
+    assert!(!jacobian_is_constant(&flat.corners));
+}
+
 /// Where Newton (A12) places a point in a dense voxel, the skip test must
 /// say it is possible: points on and just off every face, edge and corner
 /// of the dense voxels (up to 3·10⁻⁵ outward in reference units, beyond

@@ -27,6 +27,7 @@ pub use texel::*;
 
 use crate::bsp::{Aabb, Bsp};
 use crate::error::Error;
+use crate::light_grid::LightGrid;
 use crate::lighting::GlLighting;
 use crate::math;
 use crate::raycast::{Candidates, Hit};
@@ -79,6 +80,12 @@ struct Accel {
     box_aabb: Vec<Aabb>,
     /// Each box's skip test (`skip.rs`), where it has one.
     skip: Vec<Option<SkipGrid>>,
+    /// Each box's Newton start ([`TexelBox::newton_start`]).
+    newton: Vec<NewtonStart>,
+    /// Light grids (`light_grid.rs`) over the triangles and over the boxes
+    /// for shadow rays, with the BSP.
+    tri_light: Option<LightGrid>,
+    box_light: Option<LightGrid>,
 }
 
 impl Accel {
@@ -103,7 +110,27 @@ impl Accel {
                     .flatten()
             })
             .collect();
+        let l = scene.polygons.light.to_light;
+        let tri_light = ms
+            .bsp
+            .then(|| {
+                LightGrid::build(l, m.triangles.len(), &|i, f| {
+                    m.triangles[i].v.iter().for_each(|&v| f(m.positions[v as usize]))
+                })
+            })
+            .flatten();
+        let box_light = ms
+            .bsp
+            .then(|| {
+                LightGrid::build(l, scene.boxes.len(), &|i, f| {
+                    scene.boxes[i].corners.iter().for_each(|&c| f(c))
+                })
+            })
+            .flatten();
         Accel {
+            newton: scene.boxes.iter().map(|b| b.newton_start()).collect(),
+            tri_light,
+            box_light,
             tri_bsp: ms.bsp.then(|| Bsp::build(&Aabb::of_triangles(m))),
             box_bsp: ms.bsp.then(|| Bsp::build(&box_aabb)),
             n_tris: m.triangles.len(),
@@ -169,27 +196,56 @@ struct Scratch {
     found: Vec<usize>,
     /// The boxes crossed, with their intervals.
     boxes: Vec<(usize, f32, f32)>,
+    /// Per triangle, the last eye ray that tested it (a triangle in several
+    /// leaves is tested once: its answer is the same).
+    tri_stamp: Vec<u32>,
+    /// The current eye ray's number for `tri_stamp`.
+    tri_ray: u32,
 }
 
 impl<'a> Ctx<'a> {
     /// Nearest opaque triangle along a ray, smallest `(t, index)`.
     fn nearest_triangle(&self, o: Vec3, d: Vec3) -> Option<Hit> {
         let m = &self.scene.polygons.mesh;
+        let mut fresh = Scratch::default();
+        let mut kept = self.scratch.try_borrow_mut();
+        let sc = match &mut kept {
+            Ok(k) => &mut **k,
+            Err(_) => &mut fresh,
+        };
+        if sc.tri_stamp.len() != m.triangles.len() || sc.tri_ray == u32::MAX {
+            sc.tri_stamp.clear();
+            sc.tri_stamp.resize(m.triangles.len(), 0);
+            sc.tri_ray = 0;
+        }
+        sc.tri_ray += 1;
+        let (stamp, ray) = (&mut sc.tri_stamp, sc.tri_ray);
         self.accel.triangles().nearest(o, d, &mut |p| {
+            // Tested already on this ray: its hit was considered then.
+            if stamp[p] == ray {
+                return None;
+            }
+            stamp[p] = ray;
             let t = &m.triangles[p];
             let pos = |k: usize| m.positions[t.v[k] as usize];
             ray_triangle(o, d, pos(0), pos(1), pos(2))
         })
     }
 
-    /// Is any opaque triangle hit in `(RAY_T_MIN, ∞)`?
-    fn occluded(&self, o: Vec3, d: Vec3) -> bool {
+    /// Is any opaque triangle hit in `(RAY_T_MIN, ∞)` on the ray from `o`
+    /// toward the sun?
+    fn occluded(&self, o: Vec3) -> bool {
         let m = &self.scene.polygons.mesh;
-        self.accel.triangles().any(o, d, &mut |p| {
+        let d = self.to_light;
+        let mut hit = |p: usize| {
             let t = &m.triangles[p];
             let pos = |k: usize| m.positions[t.v[k] as usize];
             ray_triangle(o, d, pos(0), pos(1), pos(2)).is_some()
-        })
+        };
+        match self.accel.tri_light.as_ref().and_then(|g| g.candidates(o)) {
+            Some(c) => c.iter().any(|&p| hit(p as usize)),
+            None => self.accel.triangles().any(o, d, &mut hit),
+        }
     }
 
     /// Build the acceleration structures of `scene` for `ms`.
@@ -271,7 +327,7 @@ impl<'a> Ctx<'a> {
             }
         }
         let bx = &self.scene.boxes[b];
-        let q = bx.texel_from_world(p)?;
+        let q = bx.texel_from_world_with(&self.accel.newton[b], p)?;
         Some(self.scene.grids[bx.grid].voxel_at(q))
     }
 
@@ -288,7 +344,20 @@ impl<'a> Ctx<'a> {
             Ok(k) => &mut **k,
             Err(_) => &mut fresh,
         };
-        self.boxes_into(p, l, f32::INFINITY, sc);
+        // The boxes crossed, in index order: from the light grid, or the BSP.
+        match self.accel.box_light.as_ref().and_then(|g| g.candidates(p)) {
+            Some(c) => {
+                let inv_l = Vec3::new(1.0 / l.x, 1.0 / l.y, 1.0 / l.z);
+                sc.boxes.clear();
+                sc.boxes.extend(c.iter().filter_map(|&b| {
+                    let b = b as usize;
+                    self.accel.box_aabb[b]
+                        .clip_ray(p, inv_l, 0.0, f32::INFINITY)
+                        .map(|(t0, t1)| (b, t0, t1))
+                }));
+            }
+            None => self.boxes_into(p, l, f32::INFINITY, sc),
+        }
         for &(b, t0, t1) in sc.boxes.iter() {
             let ds = self.ms.shadow_step * self.accel.box_edge[b];
             let start = if Some(b) == own { 0.0 } else { t0 };
@@ -310,7 +379,7 @@ impl<'a> Ctx<'a> {
     /// The light reaching `p` as a fraction of I0: 0 when a polygon blocks
     /// the sun (A10), else `exp(−optical depth)` (E7 with Δs).
     fn light_fraction(&self, p: Vec3, own: Option<usize>) -> f32 {
-        if self.occluded(p, self.to_light) {
+        if self.occluded(p) {
             return 0.0;
         }
         math::exp(-self.light_optical_depth(p, own))

@@ -71,6 +71,35 @@ pub const NEWTON_MAX_ITERATIONS: u32 = 12;
 /// Newton stops when every component of its step is below this (reference units).
 pub const NEWTON_TOLERANCE: f32 = 1e-5;
 
+/// The values of Newton's first step for a box (its start point is always
+/// `(½, ½, ½)`): the corners' image there, the Jacobian, `b × c` of its
+/// columns `a, b, c` and its determinant `a · (b × c)`; and whether the
+/// Jacobian is the same bits at every finite point ([`jacobian_is_constant`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonStart {
+    world: Vec3,
+    j: [Vec3; 3],
+    bc: Vec3,
+    det: f32,
+    constant_j: bool,
+}
+
+/// Whether [`TexelBox::jacobian`] gives the same bits at every finite `q`:
+/// when, per axis, its 4 edges are the same bits, finite, with no component
+/// `−0`. Then every blend `e + (e − e)·t` is `e + (±0)` = `e` (a `−0`
+/// would become `+0`).
+pub fn jacobian_is_constant(c: &[Vec3; 8]) -> bool {
+    (0..3).all(|axis| {
+        let bit = 1 << axis;
+        let mut edges = (0..8).filter(|i| i & bit == 0).map(|i| c[i | bit] - c[i]);
+        let e0 = edges.next().unwrap_or(Vec3::ZERO);
+        let bits = |e: Vec3| e.to_array().map(f32::to_bits);
+        e0.is_finite()
+            && bits(e0).iter().all(|&b| b != (-0.0f32).to_bits())
+            && edges.all(|e| bits(e) == bits(e0))
+    })
+}
+
 /// A texel placed in the world: the reference box deformed onto 8 corners.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TexelBox {
@@ -136,6 +165,60 @@ impl TexelBox {
             let rhs = -f;
             let delta = Vec3::new(
                 rhs.dot(b.cross(c)) / det,
+                a.dot(rhs.cross(c)) / det,
+                a.dot(b.cross(rhs)) / det,
+            );
+            q += delta;
+            if !q.is_finite() {
+                return None;
+            }
+            if delta.abs().max_element() < NEWTON_TOLERANCE {
+                let inside = (0.0..=1.0).contains(&q.x)
+                    && (0.0..=1.0).contains(&q.y)
+                    && (0.0..=1.0).contains(&q.z);
+                return if inside { Some(q) } else { None };
+            }
+        }
+        None
+    }
+
+    /// What [`TexelBox::texel_from_world_with`] reuses from ray to ray:
+    /// the values of Newton's first step, which always starts at `(½, ½, ½)`.
+    pub fn newton_start(&self) -> NewtonStart {
+        let q = Vec3::splat(0.5);
+        let j = self.jacobian(q);
+        let bc = j[1].cross(j[2]);
+        NewtonStart {
+            world: self.world_from_texel(q),
+            j,
+            bc,
+            det: j[0].dot(bc),
+            constant_j: jacobian_is_constant(&self.corners),
+        }
+    }
+
+    /// [`TexelBox::texel_from_world`] with its first step's values (and,
+    /// where the Jacobian is the same bits everywhere, every step's
+    /// Jacobian) taken from `s`: the same arithmetic on the same operands,
+    /// so the same bits (tested).
+    pub fn texel_from_world_with(&self, s: &NewtonStart, p: Vec3) -> Option<Vec3> {
+        let mut q = Vec3::splat(0.5);
+        for step in 0..NEWTON_MAX_ITERATIONS {
+            let (f, [a, b, c], bc, det) = if step == 0 {
+                (s.world - p, s.j, s.bc, s.det)
+            } else if s.constant_j {
+                (self.world_from_texel(q) - p, s.j, s.bc, s.det)
+            } else {
+                let j = self.jacobian(q);
+                let bc = j[1].cross(j[2]);
+                (self.world_from_texel(q) - p, j, bc, j[0].dot(bc))
+            };
+            if !(det > 0.0) {
+                return None;
+            }
+            let rhs = -f;
+            let delta = Vec3::new(
+                rhs.dot(bc) / det,
                 a.dot(rhs.cross(c)) / det,
                 a.dot(b.cross(rhs)) / det,
             );
