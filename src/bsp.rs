@@ -3,11 +3,11 @@
 //! A kd-tree (axis-aligned BSP) over primitives given by their bounding
 //! boxes (triangles and texel boxes alike). Build (deterministic):
 //! a node holding more than [`LEAF_SIZE`] primitives, at depth below
-//! [`MAX_DEPTH`], is split across the longest axis of its bounds (ties: x, then
-//! y, then z) at the median of its primitives' box centres (sorted by value,
-//! then index); a primitive goes to every side its box (padded by
-//! [`BOX_PAD`] of the scene's size) touches. A split that does not shrink both
-//! sides makes a leaf. Traversal visits every leaf the ray segment passes,
+//! [`MAX_DEPTH`], is split at the plane of least surface-area cost among
+//! [`SAH_BINS`]` − 1` evenly spaced planes per axis (`sah_plane`), if that
+//! cost is below the leaf's; a primitive goes to every side its box (padded
+//! by [`BOX_PAD`] of the scene's size) touches. A split that leaves both
+//! sides with every primitive makes a leaf. Traversal visits every leaf the ray segment passes,
 //! front to back; callers make their answers independent of the visiting
 //! order (nearest hit by smallest `(t, index)`, sets sorted by index), so an
 //! image is bit-identical with and without the tree (tested).
@@ -115,6 +115,88 @@ enum Node {
     },
 }
 
+/// Evenly spaced candidate planes per axis of a node are the `SAH_BINS − 1`
+/// inner boundaries of this many bins.
+pub const SAH_BINS: usize = 32;
+/// Surface-area cost of stepping through an inner node, relative to
+/// [`SAH_INTERSECT_COST`].
+pub const SAH_TRAVERSAL_COST: f32 = 1.0;
+/// Surface-area cost of testing one primitive.
+pub const SAH_INTERSECT_COST: f32 = 2.0;
+/// A side with no primitive has its cost lowered by this fraction (empty
+/// space cut off early).
+pub const SAH_EMPTY_BONUS: f32 = 0.5;
+
+/// Surface area of a box (half of it: only ratios are used).
+fn half_area(b: &Aabb) -> f32 {
+    let e = (b.hi - b.lo).max(Vec3::ZERO);
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+/// The surface-area heuristic's best plane for a node of `prims` in
+/// `bounds` (primitive boxes `boxes`), as `(axis, position)`, or `None`
+/// when no plane costs less than a leaf. A primitive counts on the left of
+/// plane `k` when its box starts in a bin below `k`, on the right when it
+/// ends in bin `k` or above (so a box across the plane counts on both).
+fn sah_plane(prims: &[u32], bounds: Aabb, boxes: &[Aabb]) -> Option<(usize, f32)> {
+    let n = prims.len();
+    let total = half_area(&bounds);
+    if !(total > 0.0) || !total.is_finite() {
+        return None;
+    }
+    let mut best: Option<(f32, usize, f32)> = None;
+    for axis in 0..3 {
+        let (lo, ext) = (bounds.lo[axis], bounds.hi[axis] - bounds.lo[axis]);
+        if !(ext > 0.0) {
+            continue;
+        }
+        let scale = SAH_BINS as f32 / ext;
+        let bin = |x: f32| {
+            let f = (x - lo) * scale;
+            if f >= 0.0 {
+                (f as usize).min(SAH_BINS - 1)
+            } else {
+                0
+            }
+        };
+        let mut starts = [0u32; SAH_BINS];
+        let mut ends = [0u32; SAH_BINS];
+        for &i in prims {
+            let b = &boxes[i as usize];
+            starts[bin(b.lo[axis])] += 1;
+            ends[bin(b.hi[axis])] += 1;
+        }
+        let mut right_after = [0u32; SAH_BINS + 1];
+        for k in (0..SAH_BINS).rev() {
+            right_after[k] = right_after[k + 1] + ends[k];
+        }
+        let mut nl = 0u32;
+        for k in 1..SAH_BINS {
+            nl += starts[k - 1];
+            let nr = right_after[k];
+            let plane = lo + ext * (k as f32 / SAH_BINS as f32);
+            let (mut lb, mut rb) = (bounds, bounds);
+            lb.hi[axis] = plane;
+            rb.lo[axis] = plane;
+            let bonus = if nl == 0 || nr == 0 {
+                1.0 - SAH_EMPTY_BONUS
+            } else {
+                1.0
+            };
+            let cost = SAH_TRAVERSAL_COST
+                + SAH_INTERSECT_COST
+                    * bonus
+                    * (half_area(&lb) * nl as f32 + half_area(&rb) * nr as f32)
+                    / total;
+            if best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, axis, plane));
+            }
+        }
+    }
+    let (cost, axis, plane) = best?;
+    (cost < SAH_INTERSECT_COST * n as f32).then_some((axis, plane))
+}
+
 /// A kd-tree over primitive boxes.
 #[derive(Clone, Debug)]
 pub struct Bsp {
@@ -174,24 +256,11 @@ impl Bsp {
         if n <= LEAF_SIZE || depth >= MAX_DEPTH || !ext.is_finite() {
             return make_leaf(self, prims);
         }
-        let axis = if ext.x >= ext.y && ext.x >= ext.z {
-            0
-        } else if ext.y >= ext.z {
-            1
-        } else {
-            2
+        // The plane of least surface-area cost among SAH_BINS − 1 evenly
+        // spaced planes per axis (x, then y, then z; the first least wins).
+        let Some((axis, split)) = sah_plane(&prims, bounds, boxes) else {
+            return make_leaf(self, prims);
         };
-        let mut centres: Vec<(f32, u32)> = prims
-            .iter()
-            .map(|&i| {
-                (
-                    0.5 * (boxes[i as usize].lo[axis] + boxes[i as usize].hi[axis]),
-                    i,
-                )
-            })
-            .collect();
-        centres.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let split = centres[n / 2].0;
         let left: Vec<u32> = prims
             .iter()
             .copied()
@@ -202,7 +271,7 @@ impl Bsp {
             .copied()
             .filter(|&i| boxes[i as usize].hi[axis] >= split)
             .collect();
-        if left.len() == n || right.len() == n {
+        if left.len() == n && right.len() == n {
             return make_leaf(self, prims);
         }
         let (mut lb, mut rb) = (bounds, bounds);

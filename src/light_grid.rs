@@ -66,7 +66,11 @@ impl LightGrid {
     /// Build over primitives `0..n` for the unit direction `dir`;
     /// `points(i, f)` calls `f` with each point of primitive `i`. `None`
     /// when `dir` or a point is not finite, or there is nothing to grid.
-    pub fn build(dir: Vec3, n: usize, points: &dyn Fn(usize, &mut dyn FnMut(Vec3))) -> Option<Self> {
+    pub fn build(
+        dir: Vec3,
+        n: usize,
+        points: impl Fn(usize, &mut dyn FnMut(Vec3)),
+    ) -> Option<Self> {
         if n == 0 || !dir.is_finite() || dir.length_squared() == 0.0 {
             return None;
         }
@@ -75,7 +79,12 @@ impl LightGrid {
         let mut finite = true;
         let mut rects: Vec<[f32; 4]> = Vec::with_capacity(n);
         for i in 0..n {
-            let mut r = [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY];
+            let mut r = [
+                f32::INFINITY,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                f32::NEG_INFINITY,
+            ];
             points(i, &mut |p| {
                 finite &= p.is_finite();
                 m = m.max(p.abs().max_element());
@@ -97,7 +106,10 @@ impl LightGrid {
         }
         // Cell side: the median footprint side (sorted by value), so a
         // primitive covers a few cells; at most LIGHT_GRID_MAX_CELLS cells.
-        let mut sides: Vec<f32> = rects.iter().map(|r| (r[2] - r[0]).max(r[3] - r[1])).collect();
+        let mut sides: Vec<f32> = rects
+            .iter()
+            .map(|r| (r[2] - r[0]).max(r[3] - r[1]))
+            .collect();
         sides.sort_by(f32::total_cmp);
         let ext = [hi[0] - lo[0], hi[1] - lo[1]];
         let mut h = sides[sides.len() / 2];
@@ -166,7 +178,7 @@ impl LightGrid {
     /// in index order, each once (a superset of those it meets), or `None`
     /// when `p` is too far out (or not finite) for the grid to answer.
     pub fn candidates(&self, p: Vec3) -> Option<&[u32]> {
-        if !(p.abs().max_element() <= self.reach) {
+        if !p.is_finite() || !(p.abs().max_element() <= self.reach) {
             return None;
         }
         // Outside the grid, the clamped edge cell: a superset of nothing.
@@ -187,7 +199,11 @@ mod tests {
 
     #[test]
     fn plane_axes_are_orthonormal_to_the_direction() {
-        for l in [Vec3::Z, Vec3::new(0.3, 0.8, 0.52).normalize(), Vec3::new(-1.0, 0.0, 0.0)] {
+        for l in [
+            Vec3::Z,
+            Vec3::new(0.3, 0.8, 0.52).normalize(),
+            Vec3::new(-1.0, 0.0, 0.0),
+        ] {
             let (u, v) = plane_axes(l);
             assert!(u.dot(l).abs() < 1e-6 && v.dot(l).abs() < 1e-6 && u.dot(v).abs() < 1e-6);
             assert!((u.length() - 1.0).abs() < 1e-6 && (v.length() - 1.0).abs() < 1e-6);
@@ -200,7 +216,7 @@ mod tests {
         // primitive 1 a square over [10,11]² (so the grid has some extent).
         let sq = |x0: f32| [Vec3::new(x0, 0.0, 5.0), Vec3::new(x0 + 1.0, 1.0, 5.0)];
         let prims = [sq(0.0), sq(10.0)];
-        let g = LightGrid::build(Vec3::Z, 2, &|i, f| prims[i].iter().for_each(|p| f(*p))).unwrap();
+        let g = LightGrid::build(Vec3::Z, 2, |i, f| prims[i].iter().for_each(|p| f(*p))).unwrap();
         assert_eq!(g.candidates(Vec3::new(0.5, 0.5, 0.0)), Some(&[0u32][..]));
         assert_eq!(g.candidates(Vec3::new(10.5, 0.5, -3.0)), Some(&[1u32][..]));
         assert_eq!(g.candidates(Vec3::new(5.0, 0.5, 0.0)), Some(&[][..]));

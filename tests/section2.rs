@@ -240,7 +240,11 @@ fn skip_boxes() -> Vec<TexelBox> {
 #[test]
 fn a12_newton_from_its_stored_start_gives_the_same_bits() {
     let mut boxes = skip_boxes();
-    boxes.push(cuboid(Vec3::new(2.0, 0.0, -1.0), Vec3::new(0.5, 0.25, 1.0), 0));
+    boxes.push(cuboid(
+        Vec3::new(2.0, 0.0, -1.0),
+        Vec3::new(0.5, 0.25, 1.0),
+        0,
+    ));
     let mut s = sylva::scenes::default_settings("pine").unwrap();
     s.apply("texel-resolution", "8").unwrap();
     let pine = sylva::scenes::build_texels("pine", &s).unwrap();
@@ -261,7 +265,9 @@ fn a12_newton_from_its_stored_start_gives_the_same_bits() {
                 q.x = (q.x > 0.5) as u32 as f32;
             }
             let p = b.world_from_texel(q);
-            let want = b.texel_from_world(p).map(|v| v.to_array().map(f32::to_bits));
+            let want = b
+                .texel_from_world(p)
+                .map(|v| v.to_array().map(f32::to_bits));
             let got = b
                 .texel_from_world_with(&start, p)
                 .map(|v| v.to_array().map(f32::to_bits));
@@ -283,10 +289,18 @@ fn a12_jacobian_is_constant_exactly_for_boxes_with_equal_edges() {
     assert!(!jacobian_is_constant(&tapered().corners));
     let mut rng = sylva::rng::Pcg32::seeded(3);
     for _ in 0..100 {
-        let q = Vec3::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
+        let q = Vec3::new(
+            rng.range(-3.0, 3.0),
+            rng.range(-3.0, 3.0),
+            rng.range(-3.0, 3.0),
+        );
         assert_eq!(
             c.jacobian(q),
-            [Vec3::new(0.5, 0.0, 0.0), Vec3::new(0.0, 0.25, 0.0), Vec3::new(0.0, 0.0, 2.0)]
+            [
+                Vec3::new(0.5, 0.0, 0.0),
+                Vec3::new(0.0, 0.25, 0.0),
+                Vec3::new(0.0, 0.0, 2.0)
+            ]
         );
     }
     // A −0 edge component would become +0 in the blend: not constant.

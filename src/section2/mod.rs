@@ -114,15 +114,18 @@ impl Accel {
         let tri_light = ms
             .bsp
             .then(|| {
-                LightGrid::build(l, m.triangles.len(), &|i, f| {
-                    m.triangles[i].v.iter().for_each(|&v| f(m.positions[v as usize]))
+                LightGrid::build(l, m.triangles.len(), |i, f| {
+                    m.triangles[i]
+                        .v
+                        .iter()
+                        .for_each(|&v| f(m.positions[v as usize]))
                 })
             })
             .flatten();
         let box_light = ms
             .bsp
             .then(|| {
-                LightGrid::build(l, scene.boxes.len(), &|i, f| {
+                LightGrid::build(l, scene.boxes.len(), |i, f| {
                     scene.boxes[i].corners.iter().for_each(|&c| f(c))
                 })
             })
