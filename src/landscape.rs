@@ -227,7 +227,7 @@ pub fn render_with(
         }
     };
     let media = |p: Vec3, own: Option<usize>| -> f32 {
-        math::exp(-tex.light_optical_depth(p, own)) * probe.sun_transmittance(p, LIGHT_LEVEL)
+        tex.texel_transmittance(p, own) * probe.sun_transmittance(p, LIGHT_LEVEL)
     };
     // The light of a medium sample: polygons, then media. Where polygons
     // block, it is `0·media = +0` (media lie in [0, 1]) and the media's

@@ -59,6 +59,8 @@ pub struct Settings {
     pub needles: u32,
     /// §2: accelerate rays with the BSP (`bsp`).
     pub bsp: bool,
+    /// §2: E7 light-cache points per voxel edge, 0 for the literal E7 (`light-cache`).
+    pub light_cache: u32,
     /// §3: finest volume voxels per edge (`volume-resolution`).
     pub volume_resolution: u32,
     /// §3: added to the level chosen from the footprint (`level-bias`).
@@ -110,6 +112,7 @@ impl Default for Settings {
             texel_resolution: 16,
             needles: 40,
             bsp: true,
+            light_cache: 0,
             volume_resolution: 32,
             level_bias: 0.0,
             light_grid: 6,
@@ -417,6 +420,21 @@ pub const KNOBS: &[Knob] = &[
         },
         unit: "",
         doc: "§2: accelerate rays with the BSP (R1); the image is the same either way",
+    },
+    Knob {
+        key: "light-cache",
+        kind: int(
+            0,
+            crate::section2::MAX_LIGHT_CACHE,
+            |s| s.light_cache,
+            |s, v| s.light_cache = v,
+        ),
+        unit: "points per voxel edge",
+        doc: "§2: 0 computes E7's light fraction literally at every shaded sample (the \
+            paper); N ≥ 1 interpolates its texel transmittance between cache points, N per \
+            voxel edge of every box, each computed on first use (`spec/section2.md`, \
+            \"The light cache\"; polygons still block per sample); the landscape's conifers \
+            and grass too",
     },
     Knob {
         key: "volume-resolution",
@@ -847,13 +865,15 @@ impl Settings {
         crate::weber_penn::pose(tree, self.time, &self.wind)
     }
 
-    /// §2's ray-marching settings (`gamma`, `step`, `shadow-step`, `bsp`).
+    /// §2's ray-marching settings (`gamma`, `step`, `shadow-step`, `bsp`,
+    /// `light-cache`).
     pub fn march(&self) -> crate::section2::MarchSettings {
         crate::section2::MarchSettings {
             gamma: self.gamma,
             step: self.step,
             shadow_step: self.shadow_step,
             bsp: self.bsp,
+            light_cache: self.light_cache,
         }
     }
 

@@ -116,6 +116,7 @@ fn settings() -> MarchSettings {
         step: 0.5,
         shadow_step: 1.0,
         bsp: true,
+        light_cache: 0,
     }
 }
 

@@ -576,6 +576,7 @@ fn ms(gamma: f32, step: f32) -> MarchSettings {
         step,
         shadow_step: step,
         bsp: true,
+        light_cache: 0,
     }
 }
 
@@ -734,6 +735,7 @@ fn r1_bsp_and_brute_force_give_identical_images() {
             step: s.step,
             shadow_step: s.shadow_step,
             bsp: true,
+            light_cache: 0,
         },
         &mut |_, _| {},
     )
@@ -747,6 +749,7 @@ fn r1_bsp_and_brute_force_give_identical_images() {
             step: s.step,
             shadow_step: s.shadow_step,
             bsp: false,
+            light_cache: 0,
         },
         &mut |_, _| {},
     )

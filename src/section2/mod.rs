@@ -12,15 +12,18 @@
 //! Files: `equations.rs` (E1–E7, T1), `texel.rs` (texels, the trilinear
 //! box and its inverse, A11's step), `raster.rs` (needle rasterisation),
 //! `skip.rs` (the skip test that spares the inverse where a sample would add
-//! nothing; no bit changes), and `mod.rs`, the renderer (A11 sample positions, the one shading of a
+//! nothing; no bit changes), `light_cache.rs` (the setting `light-cache`:
+//! E7's texel transmittance at fixed points, interpolated), and `mod.rs`, the renderer (A11 sample positions, the one shading of a
 //! sample, A7 compositing, E7 light fractions).
 
 mod equations;
+mod light_cache;
 mod raster;
 mod skip;
 mod texel;
 
 pub use equations::*;
+pub use light_cache::{light_cache_axis, LIGHT_CACHE_OFFSET, MAX_LIGHT_CACHE};
 pub use raster::*;
 pub use skip::{SkipGrid, SKIP_MAX_CELLS, SKIP_MAX_CONDITION, SKIP_PAD_COORD, SKIP_PAD_EDGE};
 pub use texel::*;
@@ -64,6 +67,9 @@ pub struct MarchSettings {
     pub shadow_step: f32,
     /// Use the BSP (R1); without it every primitive is tested.
     pub bsp: bool,
+    /// The light cache (`light_cache.rs`): cache points per voxel edge, 0
+    /// for none (the literal E7 at every sample).
+    pub light_cache: u32,
 }
 
 /// The BSPs (R1) of a §2 scene: one over its triangles (eye hits and the
@@ -156,6 +162,8 @@ pub struct Ctx<'a> {
     to_light: Vec3,
     /// Buffers the rays reuse ([`Ctx::boxes_into`]).
     scratch: core::cell::RefCell<Scratch>,
+    /// The light cache's points, computed as used (`light_cache.rs`).
+    light_cache: light_cache::LightCache,
 }
 
 /// What finding the boxes on a ray reuses from ray to ray.
@@ -200,6 +208,7 @@ impl<'a> Ctx<'a> {
             ms,
             to_light: scene.polygons.light.to_light,
             scratch: Default::default(),
+            light_cache: Default::default(),
         }
     }
 
@@ -562,7 +571,7 @@ fn trace(ctx: &Ctx, o: Vec3, d: Vec3, eye_z: Vec3) -> PixelResult {
     });
     // Front to back; ties by box, then by order of making (V1's rule).
     samples.sort_by(|(a, _), (b, _)| a.t.total_cmp(&b.t).then(a.b.cmp(&b.b)));
-    let light = |p: Vec3, b: usize| ctx.light_fraction(p, Some(b));
+    let light = |p: Vec3, b: usize| ctx.sample_light(p, b);
     let mut sums = RaySums::default();
     let mut tau = 0.0f32; // optical depth before the current sample
     for (s, op) in &samples {
@@ -632,7 +641,12 @@ pub fn render(
             "a texel box names a missing grid or has a non-finite corner",
         )));
     }
-    if !(ms.gamma >= 0.0 && ms.gamma.is_finite() && ms.step > 0.0 && ms.shadow_step > 0.0) {
+    if !(ms.gamma >= 0.0
+        && ms.gamma.is_finite()
+        && ms.step > 0.0
+        && ms.shadow_step > 0.0
+        && ms.light_cache <= MAX_LIGHT_CACHE)
+    {
         return Err(Error::Degenerate(format!(
             "march settings out of range: {ms:?}"
         )));
@@ -643,6 +657,7 @@ pub fn render(
         ms,
         to_light: scene.polygons.light.to_light,
         scratch: Default::default(),
+        light_cache: Default::default(),
     };
     let cam: &Camera = &scene.polygons.camera;
     let eye_z = cam.eye_z();
