@@ -148,6 +148,10 @@ fn bad_input_exits_2_with_a_clear_error_and_writes_nothing() {
             "setting 'width'",
         ),
         (
+            &["render", "pine", "--out", out, "--set", "light-cache=9"],
+            "setting 'light-cache': value '9' refused: must be in 0..=4 points per voxel edge",
+        ),
+        (
             &[
                 "render",
                 "broadleaf",

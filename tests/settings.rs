@@ -37,7 +37,7 @@ fn spec_settings_table_is_the_knob_table_byte_for_byte() {
     assert_eq!(String::from_utf8(o.stdout).unwrap(), spec_table());
 }
 
-/// The 32 keys in manifest order (`pcf-kernel` before `shadow-mode`, so that
+/// The 33 keys in manifest order (`pcf-kernel` before `shadow-mode`, so that
 /// the manifest's settings replay in order), with the defaults
 /// `spec/scene-settings.md` gives, as `--set` would type them.
 #[test]
@@ -60,6 +60,7 @@ fn the_knobs_are_the_settings_with_their_defaults_in_manifest_order() {
         ("texel-resolution", "16"),
         ("needles", "40"),
         ("bsp", "on"),
+        ("light-cache", "0"),
         ("volume-resolution", "32"),
         ("level-bias", "0"),
         ("light-grid", "6"),
@@ -105,6 +106,8 @@ fn refusals_name_the_key_the_value_and_the_range() {
         ("volume-resolution", "48", "must be a power of two"),
         ("volume-resolution", "512", "must be in 2..=256 voxels"),
         ("pcf-kernel", "4", "must be odd"),
+        ("light-cache", "5", "must be in 0..=4 points per voxel edge"),
+        ("light-cache", "on", "not a whole number"),
         (
             "stem-sides",
             "10,6",
