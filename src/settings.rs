@@ -59,7 +59,7 @@ pub struct Settings {
     pub needles: u32,
     /// §2: accelerate rays with the BSP (`bsp`).
     pub bsp: bool,
-    /// §2: E7 light-cache points per voxel edge, 0 for the literal E7 (`light-cache`).
+    /// §2: E7 light-cache points per box edge, 0 for the literal E7 (`light-cache`).
     pub light_cache: u32,
     /// §3: finest volume voxels per edge (`volume-resolution`).
     pub volume_resolution: u32,
@@ -429,10 +429,10 @@ pub const KNOBS: &[Knob] = &[
             |s| s.light_cache,
             |s, v| s.light_cache = v,
         ),
-        unit: "points per voxel edge",
+        unit: "points per box edge",
         doc: "§2: 0 computes E7's light fraction literally at every shaded sample (the \
-            paper); N ≥ 1 interpolates its texel transmittance between cache points, N per \
-            voxel edge of every box, each computed on first use (`spec/section2.md`, \
+            paper); N ≥ 1 interpolates its texel transmittance between N³ cache points of \
+            every box, each computed on first use (`spec/section2.md`, \
             \"The light cache\"; polygons still block per sample); the landscape's conifers \
             and grass too",
     },

@@ -148,8 +148,8 @@ fn bad_input_exits_2_with_a_clear_error_and_writes_nothing() {
             "setting 'width'",
         ),
         (
-            &["render", "pine", "--out", out, "--set", "light-cache=9"],
-            "setting 'light-cache': value '9' refused: must be in 0..=4 points per voxel edge",
+            &["render", "pine", "--out", out, "--set", "light-cache=33"],
+            "setting 'light-cache': value '33' refused: must be in 0..=32 points per box edge",
         ),
         (
             &[

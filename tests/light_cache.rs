@@ -13,8 +13,10 @@
 //! ulps of the sum and of `expf`) separates the renderer from the f64 value:
 //! tolerance 1e-6.
 //!
-//! With `light-cache=1` the cache points are the four voxel centres,
-//! texel `((i + ½)/2, (j + ½)/2, ½)`, world `(i + ½, j + ½, ½)` m.
+//! With `light-cache=2` (points per box edge) the cache points are at texel
+//! `((i + ½)/2, (j + ½)/2, (k + ½)/2)`, world `(i + ½, j + ½, (k + ½)/2)` m:
+//! the voxel centres in u and v, two points along w (the sun is along y, so
+//! both have the same E7).
 
 use glam::{Vec3, Vec4};
 use sylva::lighting::Light;
@@ -117,9 +119,13 @@ fn e7(x: f64, y: f64) -> f64 {
     (-(GAMMA as f64) * tau).exp()
 }
 
-/// The cache point `(i, j)`'s texel coordinates.
-fn point(i: u32, j: u32) -> Vec3 {
-    Vec3::new((i as f32 + 0.5) / 2.0, (j as f32 + 0.5) / 2.0, 0.5)
+/// The cache point `(i, j, k)`'s texel coordinates.
+fn point(i: u32, j: u32, k: u32) -> Vec3 {
+    Vec3::new(
+        (i as f32 + 0.5) / 2.0,
+        (j as f32 + 0.5) / 2.0,
+        (k as f32 + 0.5) / 2.0,
+    )
 }
 
 fn close(got: f32, want: f64, what: &str) {
@@ -129,33 +135,35 @@ fn close(got: f32, want: f64, what: &str) {
     );
 }
 
-/// At each of the four cache points (the voxel centres) the cached value is
-/// E7 there: the hand values `exp(−2·(0.5·0.2 + 1·1.0))` = e^−2.2 at
-/// `(½, ½)`, `exp(−2·0.5·1.0)` = e^−1 at `(½, 1½)`, and so on; both as the
-/// lookup at the point's texel coordinates and as a sample's light there.
+/// At each of the eight cache points the cached value is E7 there: the hand
+/// values `exp(−2·(0.5·0.2 + 1·1.0))` = e^−2.2 at `(½, ½)`,
+/// `exp(−2·0.5·1.0)` = e^−1 at `(½, 1½)`, and so on; both as the lookup at
+/// the point's texel coordinates and as a sample's light there.
 #[test]
 fn the_cached_value_at_a_cache_point_is_the_literal_e7_there() {
     let s = scene(Mesh::default());
-    let ctx = Ctx::new(&s, ms(1));
+    let ctx = Ctx::new(&s, ms(2));
     close(
-        ctx.cached_transmittance(0, point(0, 0)),
+        ctx.cached_transmittance(0, point(0, 0, 0)),
         (-2.2f64).exp(),
         "(½, ½) by hand",
     );
     for i in 0..2 {
         for j in 0..2 {
-            let want = e7(i as f64 + 0.5, j as f64 + 0.5);
-            close(
-                ctx.cached_transmittance(0, point(i, j)),
-                want,
-                &format!("point ({i}, {j})"),
-            );
-            let p = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, 0.5);
-            close(
-                ctx.sample_light(p, 0),
-                want,
-                &format!("sample at ({i}, {j})"),
-            );
+            for k in 0..2 {
+                let want = e7(i as f64 + 0.5, j as f64 + 0.5);
+                close(
+                    ctx.cached_transmittance(0, point(i, j, k)),
+                    want,
+                    &format!("point ({i}, {j}, {k})"),
+                );
+                let p = Vec3::new(i as f32 + 0.5, j as f32 + 0.5, (k as f32 + 0.5) / 2.0);
+                close(
+                    ctx.sample_light(p, 0),
+                    want,
+                    &format!("sample at ({i}, {j}, {k})"),
+                );
+            }
         }
     }
 }
@@ -166,25 +174,25 @@ fn the_cached_value_at_a_cache_point_is_the_literal_e7_there() {
 #[test]
 fn between_two_cache_points_the_value_is_their_linear_blend() {
     let s = scene(Mesh::default());
-    let ctx = Ctx::new(&s, ms(1));
+    let ctx = Ctx::new(&s, ms(2));
     let t = |i: usize, j: usize| e7(i as f64 + 0.5, j as f64 + 0.5);
     let (fu, fv) = (0.3f64, 0.6f64);
     let qu = 0.25 + 0.5 * fu as f32;
     let qv = 0.25 + 0.5 * fv as f32;
     close(
-        ctx.cached_transmittance(0, Vec3::new(qu, 0.25, 0.5)),
+        ctx.cached_transmittance(0, Vec3::new(qu, 0.25, 0.25)),
         (1.0 - fu) * t(0, 0) + fu * t(1, 0),
         "along u",
     );
     close(
-        ctx.cached_transmittance(0, Vec3::new(0.25, qv, 0.5)),
+        ctx.cached_transmittance(0, Vec3::new(0.25, qv, 0.25)),
         (1.0 - fv) * t(0, 0) + fv * t(0, 1),
         "along v",
     );
     let bilinear = (1.0 - fv) * ((1.0 - fu) * t(0, 0) + fu * t(1, 0))
         + fv * ((1.0 - fu) * t(0, 1) + fu * t(1, 1));
     close(
-        ctx.cached_transmittance(0, Vec3::new(qu, qv, 0.5)),
+        ctx.cached_transmittance(0, Vec3::new(qu, qv, 0.25)),
         bilinear,
         "along u and v",
     );
@@ -195,23 +203,23 @@ fn between_two_cache_points_the_value_is_their_linear_blend() {
 }
 
 /// Within half a spacing of a face (`q < ¼` or `q > ¾` here) a sample takes
-/// the outermost points' value along that axis, exactly; along w (one point)
-/// every `q.w` takes the one value.
+/// the outermost points' value along that axis, exactly (the same bits as
+/// at the point).
 #[test]
 fn beyond_the_outermost_points_the_cache_is_clamped_to_the_faces() {
     let s = scene(Mesh::default());
-    let ctx = Ctx::new(&s, ms(1));
-    let at = |i, j| ctx.cached_transmittance(0, point(i, j));
+    let ctx = Ctx::new(&s, ms(2));
+    let at = |i, j, k| ctx.cached_transmittance(0, point(i, j, k));
     let cases = [
-        (Vec3::new(0.1, 0.25, 0.5), (0, 0)),
-        (Vec3::new(0.0, 0.0, 0.0), (0, 0)),
-        (Vec3::new(0.95, 0.25, 1.0), (1, 0)),
-        (Vec3::new(0.75, 1.0, 0.2), (1, 1)),
-        (Vec3::new(0.25, 0.9, 0.9), (0, 1)),
+        (Vec3::new(0.1, 0.25, 0.25), (0, 0, 0)),
+        (Vec3::new(0.0, 0.0, 0.0), (0, 0, 0)),
+        (Vec3::new(0.95, 0.25, 1.0), (1, 0, 1)),
+        (Vec3::new(0.75, 1.0, 0.2), (1, 1, 0)),
+        (Vec3::new(0.25, 0.9, 0.9), (0, 1, 1)),
     ];
-    for (q, (i, j)) in cases {
+    for (q, (i, j, k)) in cases {
         let got = ctx.cached_transmittance(0, q);
-        assert_eq!(got.to_bits(), at(i, j).to_bits(), "q = {q}");
+        assert_eq!(got.to_bits(), at(i, j, k).to_bits(), "q = {q}");
         close(got, e7(i as f64 + 0.5, j as f64 + 0.5), "clamped");
     }
     // The axis rule itself: 2 points, φ = x·2 − ½ clamped to [0, 1].
@@ -235,8 +243,8 @@ fn cache_points_do_not_depend_on_the_order_they_are_asked_in() {
         Vec3::new(0.6, 0.7, 0.5),
         Vec3::new(0.3, 0.6, 0.5),
     ];
-    let a = Ctx::new(&s, ms(2));
-    let b = Ctx::new(&s, ms(2));
+    let a = Ctx::new(&s, ms(4));
+    let b = Ctx::new(&s, ms(4));
     let fa: Vec<u32> = qs
         .iter()
         .map(|q| a.cached_transmittance(0, *q).to_bits())
@@ -267,7 +275,7 @@ fn polygons_still_block_the_sun_per_sample_under_the_cache() {
     mesh.triangle(a, b, c, 0);
     mesh.triangle(a, c, d, 0);
     let s = scene(mesh);
-    let cached = Ctx::new(&s, ms(1));
+    let cached = Ctx::new(&s, ms(2));
     assert_eq!(cached.sample_light(Vec3::new(0.5, 0.5, 0.5), 0), 0.0);
     let t = |i: usize| e7(i as f64 + 0.5, 0.5);
     close(

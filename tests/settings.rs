@@ -106,7 +106,7 @@ fn refusals_name_the_key_the_value_and_the_range() {
         ("volume-resolution", "48", "must be a power of two"),
         ("volume-resolution", "512", "must be in 2..=256 voxels"),
         ("pcf-kernel", "4", "must be odd"),
-        ("light-cache", "5", "must be in 0..=4 points per voxel edge"),
+        ("light-cache", "33", "must be in 0..=32 points per box edge"),
         ("light-cache", "on", "not a whole number"),
         (
             "stem-sides",

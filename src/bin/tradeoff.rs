@@ -100,6 +100,26 @@ pub fn sweeps() -> Vec<Sweep> {
             vec![("shadow-step", "0.125")],
             tiny.clone(),
         ),
+        // The light cache against the shadow-step sweep's converged
+        // reference (0 is the literal E7 at the default shadow step).
+        sweep(
+            "light-cache",
+            "needle-bundle",
+            "light-cache",
+            v(&["0", "4", "8", "16", "32"]),
+            vec![("light-cache", "0"), ("shadow-step", "0.125")],
+            tiny.clone(),
+        ),
+        // The light cache against the literal E7 it approximates, where it
+        // saves the most (`pine`'s shadow rays).
+        sweep(
+            "pine-light-cache",
+            "pine",
+            "light-cache",
+            v(&["2", "4", "8", "16"]),
+            vec![("light-cache", "0")],
+            tiny.clone(),
+        ),
         sweep(
             "texel-resolution",
             "needle-bundle",

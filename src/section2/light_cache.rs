@@ -6,11 +6,11 @@
 //!
 //! The rules, for a port, are in `spec/section2.md` ("The light cache"):
 //!
-//! - with `r` = `light-cache` points per voxel edge, box `b` of an
-//!   `nu × nv × nw` grid has `N = (r·nu, r·nv, r·nw)` points per axis, point
-//!   `(i, j, k)` at texel coordinates `((i + ½)/N_u, (j + ½)/N_v, (k + ½)/N_w)`
-//!   ([`LIGHT_CACHE_OFFSET`] = ½), mapped to the world by `world_from_texel`;
-//!   with `r = 1` the points are the voxel centres;
+//! - with `N` = `light-cache` points per box edge, every box has `N³`
+//!   points, point `(i, j, k)` at texel coordinates
+//!   `((i + ½)/N, (j + ½)/N, (k + ½)/N)` ([`LIGHT_CACHE_OFFSET`] = ½), mapped
+//!   to the world by `world_from_texel`; with `N` = the grid's voxels per
+//!   edge the points are the voxel centres;
 //! - a point's value is `expf(−(γ·Σ))` of [`Ctx::light_optical_depth`] from
 //!   the point with its own box `b` (A10: from the point through the rest of
 //!   the box, whole crossings of the others), polygons not tested;
@@ -35,10 +35,10 @@ use glam::Vec3;
 /// the outermost points' value along that axis (clamp to edge).
 pub const LIGHT_CACHE_OFFSET: f32 = 0.5;
 
-/// The largest `light-cache` (points per voxel edge): a box of `n³` voxels
-/// keeps up to `(r·n)³` values of 4 bytes (`pine`, 493 boxes of 16³, at
-/// most 8 MiB at 1, 64 MiB at 2, 517 MiB at 4).
-pub const MAX_LIGHT_CACHE: u32 = 4;
+/// The largest `light-cache` (points per box edge): a box keeps up to `N³`
+/// values of 4 bytes, allocated when the box is first used (`pine`, 493
+/// boxes: at most 0.1 MiB at 4, 8 MiB at 16, 63 MiB at 32).
+pub const MAX_LIGHT_CACHE: u32 = 32;
 
 /// A value not yet computed (every value lies in `[0, 1]`).
 const UNSET: f32 = -1.0;
@@ -66,11 +66,9 @@ pub fn light_cache_axis(x: f32, n: u32) -> (u32, f32) {
 }
 
 impl Ctx<'_> {
-    /// Cache points per axis of box `b` (`light-cache` times its voxels).
-    fn cache_points(&self, b: usize) -> [u32; 3] {
-        let g = &self.scene.grids[self.scene.boxes[b].grid];
-        let r = self.ms.light_cache;
-        [r * g.nu, r * g.nv, r * g.nw]
+    /// Cache points per axis of box `b` (`light-cache` along every axis).
+    fn cache_points(&self, _b: usize) -> [u32; 3] {
+        [self.ms.light_cache; 3]
     }
 
     /// The texel transmittance toward the sun at cache point `ijk` of box

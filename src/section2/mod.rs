@@ -67,7 +67,7 @@ pub struct MarchSettings {
     pub shadow_step: f32,
     /// Use the BSP (R1); without it every primitive is tested.
     pub bsp: bool,
-    /// The light cache (`light_cache.rs`): cache points per voxel edge, 0
+    /// The light cache (`light_cache.rs`): cache points per box edge, 0
     /// for none (the literal E7 at every sample).
     pub light_cache: u32,
 }
