@@ -33,16 +33,15 @@ const RHO: [[f64; 2]; 2] = [[0.2, 1.0], [0.6, 0.4]];
 
 fn grid() -> TexelGrid {
     let mut voxels = Vec::new();
-    for j in 0..2 {
-        for i in 0..2 {
-            voxels.push(Voxel {
-                rho: RHO[i][j] as f32,
-                t: Vec3::new(0.2, 0.0, 0.0),
-                kd: 0.5,
-                ks: 0.0,
-                ka: 0.5,
-            });
-        }
+    // u fastest: (0, 0), (1, 0), (0, 1), (1, 1).
+    for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+        voxels.push(Voxel {
+            rho: RHO[i][j] as f32,
+            t: Vec3::new(0.2, 0.0, 0.0),
+            kd: 0.5,
+            ks: 0.0,
+            ka: 0.5,
+        });
     }
     TexelGrid {
         nu: 2,
@@ -112,9 +111,9 @@ fn ms(light_cache: u32) -> MarchSettings {
 fn e7(x: f64, y: f64) -> f64 {
     let i = x.floor() as usize;
     let mut tau = 0.0;
-    for j in 0..2 {
+    for (j, rho) in RHO[i].iter().enumerate() {
         let (lo, hi) = (y.max(j as f64), 2.0f64.min(j as f64 + 1.0));
-        tau += RHO[i][j] * (hi - lo).max(0.0);
+        tau += rho * (hi - lo).max(0.0);
     }
     (-(GAMMA as f64) * tau).exp()
 }
