@@ -219,7 +219,7 @@ fn sylva_settings_lists_a_scenes_defaults() {
     let out = String::from_utf8(o.stdout).unwrap();
     assert_eq!(
         out.lines().count(),
-        1 + 32,
+        1 + 33,
         "a header and one line per knob"
     );
     // Columns start where the header's names start.
