@@ -138,7 +138,7 @@ impl Ctx<'_> {
     /// its grass) are lit by this.
     pub fn texel_transmittance(&self, p: Vec3, own: Option<usize>) -> f32 {
         if let (Some(b), true) = (own, self.ms.light_cache > 0) {
-            if let Some(q) = self.scene.boxes[b].texel_from_world(p) {
+            if let Some(q) = self.scene.boxes[b].texel_from_world_with(&self.accel.newton[b], p) {
                 return self.cached_transmittance(b, q);
             }
         }
@@ -153,7 +153,7 @@ impl Ctx<'_> {
         if self.ms.light_cache == 0 {
             return self.light_fraction(p, Some(b));
         }
-        if self.occluded(p, self.to_light) {
+        if self.occluded(p) {
             return 0.0;
         }
         self.texel_transmittance(p, Some(b))
