@@ -18,7 +18,6 @@
 
 use crate::error::Error;
 use crate::gl::Viewport;
-use crate::lighting::Terms;
 use crate::math;
 use crate::media::{v1_composite_each, v1_reach, v1_sort, Sample};
 use crate::scene::{Camera, Scene};
@@ -202,12 +201,15 @@ pub fn render_with(
         work(p_sz, d, t)
     })?;
     let sc = section1::sc_pass(&l.polygons, vp, &mut ws, &mut |d, t| work(p_sc, d, t))?;
-    let a = section1::lit_pass(&l.polygons, vp, Terms::Full, &mut ws, &mut |d, t| {
-        work(p_a, d, t)
-    });
-    let b = section1::lit_pass(&l.polygons, vp, Terms::AmbientOnly, &mut ws, &mut |d, t| {
-        work(p_b, d, t)
-    });
+    // S3 and S4 shaded together from the SC-buffer: the same images as
+    // drawing every triangle again (`section1::lit_passes_from_sc`); B's
+    // work is done with A's.
+    let (a, b) =
+        section1::lit_passes_from_sc(&l.polygons, &sc, &mut ws, &mut |d, t| work(p_a, d, t));
+    let triangles = l.polygons.mesh.triangles.len() as u64;
+    if triangles > 0 {
+        work(p_b, triangles, triangles);
+    }
     let mask = section1::shadow_mask_with(&l.polygons, &sc, &sz, ls.shadow_mode, &mut |d, t| {
         work(p_mask, d, t)
     });
