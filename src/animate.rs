@@ -180,10 +180,13 @@ pub fn run(
     fs::create_dir_all(&root).map_err(|e| io(&root, e))?;
     let mut frames = Vec::new();
     let mut finals: Vec<(u32, u32, Vec<u8>)> = Vec::new();
+    // The buffers of one frame are kept for the next
+    // (`spec/architecture.md`, "What a frame keeps").
+    let mut buffers = crate::render::Frame::new();
     for k in 0..a.frames {
         let mut s = settings.clone();
         s.time = frame_time(k, a.fps);
-        let r = crate::render::render(scene, &s, &mut |_| {})?;
+        let r = crate::render::render_in(scene, &s, &mut buffers, &mut |_| {})?;
         if let Some(want) = &a.stages {
             for w in want {
                 if !r.stages.iter().any(|st| st.name == w) {
@@ -226,6 +229,7 @@ pub fn run(
         };
         progress(&f);
         frames.push(f);
+        buffers.recycle(r.stages);
     }
     write_bytes(
         &root.join(FRAMES_FILE),

@@ -23,9 +23,10 @@ use crate::scenes;
 use crate::section2::TexelScene;
 use crate::section3::VolumeScene;
 use crate::settings::Settings;
+pub use crate::stages::Frame;
 use crate::stages::{
-    render_landscape, render_section1, render_section1_fitted, render_section2, render_section3,
-    resolve_supersample, Stage,
+    render_landscape, render_section1_in, render_section2, render_section3, resolve_supersample,
+    Stage,
 };
 use alloc::format;
 use alloc::string::String;
@@ -119,10 +120,21 @@ impl BuiltScene {
         settings: &Settings,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<Vec<Stage>, Error> {
+        self.stages_in(settings, &mut Frame::new(), progress)
+    }
+
+    /// [`BuiltScene::stages`] on the buffers `frame` kept from earlier
+    /// frames (§1 uses them; the same stages, to the bit).
+    pub fn stages_in(
+        &self,
+        settings: &Settings,
+        frame: &mut Frame,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Vec<Stage>, Error> {
         match self {
-            BuiltScene::Polygons(s) => render_section1(s, settings, progress),
+            BuiltScene::Polygons(s) => render_section1_in(s, None, settings, frame, progress),
             BuiltScene::FittedPolygons(s, fit) => {
-                render_section1_fitted(s, Some(*fit), settings, progress)
+                render_section1_in(s, Some(*fit), settings, frame, progress)
             }
             BuiltScene::Texels(t) => render_section2(t, settings, progress),
             BuiltScene::Volumes(v) => render_section3(v, settings, progress),
@@ -257,6 +269,20 @@ pub fn render(
     settings: &Settings,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Render, Error> {
+    render_in(name, settings, &mut Frame::new(), progress)
+}
+
+/// [`render`] on the buffers `frame` kept from earlier frames, as a GL
+/// program keeps its framebuffers from frame to frame: give a render's
+/// stages back with [`Frame::recycle`] and the next render reuses their
+/// allocations (`spec/architecture.md`, "What a frame keeps"). The same
+/// stages, to the bit, as [`render`].
+pub fn render_in(
+    name: &str,
+    settings: &Settings,
+    frame: &mut Frame,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Render, Error> {
     let sampled = settings.sampled()?;
     let scene = BuiltScene::build(name, &sampled)?;
     render_built(
@@ -264,6 +290,7 @@ pub fn render(
         settings,
         &sampled,
         &scenes::default_settings(name)?,
+        frame,
         progress,
     )
 }
@@ -276,12 +303,13 @@ fn render_built(
     settings: &Settings,
     sampled: &Settings,
     defaults: &Settings,
+    frame: &mut Frame,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Render, Error> {
     scene.check_work(sampled)?;
     crate::work::check(&scene, settings, sampled, defaults)?;
     progress(Progress::Built);
-    let stages = scene.stages(sampled, progress)?;
+    let stages = scene.stages_in(sampled, frame, progress)?;
     let stages = resolve_supersample(
         stages,
         settings.supersample,
@@ -301,7 +329,25 @@ pub fn render_authored(
     settings: &Settings,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Render, Error> {
+    render_authored_in(scene, settings, &mut Frame::new(), progress)
+}
+
+/// [`render_authored`] on the buffers `frame` kept from earlier frames
+/// (as [`render_in`]).
+pub fn render_authored_in(
+    scene: &crate::scenes::authored::Authored,
+    settings: &Settings,
+    frame: &mut Frame,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Render, Error> {
     let sampled = settings.sampled()?;
     let built = crate::scenes::authored::build(scene, &sampled)?;
-    render_built(built, settings, &sampled, &Settings::default(), progress)
+    render_built(
+        built,
+        settings,
+        &sampled,
+        &Settings::default(),
+        frame,
+        progress,
+    )
 }

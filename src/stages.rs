@@ -105,10 +105,12 @@ pub fn id_view_color(id: u32) -> [u8; 3] {
     [(h >> 16) as u8, (h >> 8) as u8, h as u8]
 }
 
-fn id_stage(name: &'static str, ids: &Pixmap) -> Stage {
+fn id_stage(name: &'static str, ids: &Pixmap, pool: &mut section1::Pool) -> Stage {
     let n = (ids.width() * ids.height()) as usize;
-    let mut data = alloc::vec![0; n * 3];
-    let mut view = alloc::vec![0; n * 3];
+    let mut data = pool.take_u8(n * 3);
+    data.resize(n * 3, 0);
+    let mut view = pool.take_u8(n * 3);
+    view.resize(n * 3, 0);
     // Opaque pixels: the RGBA bytes hold the IDcolor exactly.
     for ((px, d), v) in ids
         .data()
@@ -129,9 +131,11 @@ fn id_stage(name: &'static str, ids: &Pixmap) -> Stage {
     }
 }
 
-fn image_stage(name: &'static str, img: &Image) -> Stage {
-    let data: Vec<f32> = img.rgb.iter().flatten().copied().collect();
-    let view = data.iter().map(|c| to_u8(*c)).collect();
+fn image_stage(name: &'static str, img: &Image, pool: &mut section1::Pool) -> Stage {
+    let mut data = pool.take_f32(img.rgb.len() * 3);
+    data.extend(img.rgb.iter().flatten().copied());
+    let mut view = pool.take_u8(data.len());
+    view.extend(data.iter().map(|c| to_u8(*c)));
     Stage {
         name,
         width: img.width,
@@ -141,11 +145,42 @@ fn image_stage(name: &'static str, img: &Image) -> Stage {
     }
 }
 
-fn pixmap_rgb(p: &Pixmap) -> Vec<u8> {
-    p.pixels()
-        .iter()
-        .flat_map(|c| [c.red(), c.green(), c.blue()])
-        .collect()
+fn pixmap_rgb(p: &Pixmap, pool: &mut section1::Pool) -> Vec<u8> {
+    let mut v = pool.take_u8(p.pixels().len() * 3);
+    v.extend(
+        p.pixels()
+            .iter()
+            .flat_map(|c| [c.red(), c.green(), c.blue()]),
+    );
+    v
+}
+
+/// The buffers a frame keeps for the next: the §1 passes' workspace and the
+/// stage buffers given back ([`Frame::recycle`]); `spec/architecture.md`,
+/// "What a frame keeps". Rendering with a new frame or a used one gives the
+/// same bits.
+#[derive(Debug, Default)]
+pub struct Frame {
+    ws: section1::Workspace,
+}
+
+impl Frame {
+    /// A frame that keeps nothing yet.
+    pub fn new() -> Self {
+        Frame::default()
+    }
+
+    /// Give a render's stages back, their buffers kept for the next frame.
+    pub fn recycle(&mut self, stages: Vec<Stage>) {
+        let pool = &mut self.ws.pool;
+        for st in stages {
+            match st.data {
+                StageData::U8 { data, .. } => pool.give_u8(data),
+                StageData::F32 { data, .. } => pool.give_f32(data),
+            }
+            pool.give_u8(st.view);
+        }
+    }
 }
 
 /// Every stage of a §1 render, in pipeline order.
@@ -221,40 +256,45 @@ pub fn render_section1_fitted(
     settings: &Settings,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Vec<Stage>, Error> {
+    render_section1_in(scene, fit, settings, &mut Frame::new(), progress)
+}
+
+/// [`render_section1_fitted`] on the buffers `frame` kept from earlier
+/// frames (the same stages, to the bit).
+pub fn render_section1_in(
+    scene: &Scene,
+    fit: Option<(glam::Vec3, glam::Vec3)>,
+    settings: &Settings,
+    frame: &mut Frame,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Vec<Stage>, Error> {
     scene.validate()?;
     let vp = Viewport {
         width: settings.width,
         height: settings.height,
     };
     let mut out = Vec::with_capacity(8);
-    let mut ws = section1::Workspace::default();
+    let ws = &mut frame.ws;
+    ws.begin_frame();
 
     let [p_sz, p_sc, p_a, p_b, p_mask] = SECTION1_PASSES;
     let mut sz = match fit {
-        None => section1::sz_pass(
-            scene,
-            settings.sz_size,
-            &mut ws,
-            &mut work_of(p_sz, progress),
-        )?,
+        None => section1::sz_pass(scene, settings.sz_size, ws, &mut work_of(p_sz, progress))?,
         Some((lo, hi)) => section1::sz_pass_with(
             scene,
             settings.sz_size,
-            &mut ws,
+            ws,
             section1::light_clip_from_bounds(scene.light.to_light, lo, hi),
             &mut work_of(p_sz, progress),
         )?,
     };
-    out.push(id_stage("sz-id", &sz.ids));
+    out.push(id_stage("sz-id", &sz.ids, &mut ws.pool));
     progress(Progress::StageDone("sz-id"));
-    let depth_view = sz
-        .depth
-        .iter()
-        .flat_map(|d| {
-            let v = to_u8(1.0 - d);
-            [v, v, v]
-        })
-        .collect();
+    let mut depth_view = ws.pool.take_u8(sz.depth.len() * 3);
+    depth_view.extend(sz.depth.iter().flat_map(|d| {
+        let v = to_u8(1.0 - d);
+        [v, v, v]
+    }));
     let sz_depth_stage = out.len();
     out.push(Stage {
         name: "sz-depth",
@@ -269,12 +309,12 @@ pub fn render_section1_fitted(
     });
     progress(Progress::StageDone("sz-depth"));
 
-    let sc = section1::sc_pass(scene, vp, &mut ws, &mut work_of(p_sc, progress))?;
-    out.push(id_stage("sc-id", &sc.ids));
+    let sc = section1::sc_pass(scene, vp, ws, &mut work_of(p_sc, progress))?;
+    out.push(id_stage("sc-id", &sc.ids, &mut ws.pool));
     progress(Progress::StageDone("sc-id"));
     let (lo, hi) = bounds(scene);
     let span = hi - lo;
-    let mut pos_view = Vec::with_capacity(sc.position.len() * 3);
+    let mut pos_view = ws.pool.take_u8(sc.position.len() * 3);
     for (i, p) in sc.position.iter().enumerate() {
         if id_at(&sc.ids, i) == 0 {
             pos_view.extend_from_slice(&[0, 0, 0]);
@@ -289,7 +329,11 @@ pub fn render_section1_fitted(
         height: vp.height,
         data: StageData::F32 {
             channels: 3,
-            data: sc.position.iter().flat_map(|p| [p.x, p.y, p.z]).collect(),
+            data: {
+                let mut d = ws.pool.take_f32(sc.position.len() * 3);
+                d.extend(sc.position.iter().flat_map(|p| [p.x, p.y, p.z]));
+                d
+            },
         },
         view: pos_view,
     });
@@ -298,14 +342,14 @@ pub fn render_section1_fitted(
     // S3 and S4 shaded together from the SC-buffer: the same images as
     // drawing every triangle again (`section1::lit_passes_from_sc`); B's
     // work is done with A's.
-    let (a, b) = section1::lit_passes_from_sc(scene, &sc, &mut ws, &mut work_of(p_a, progress));
-    out.push(image_stage("a", &a));
+    let (a, b) = section1::lit_passes_from_sc(scene, &sc, ws, &mut work_of(p_a, progress));
+    out.push(image_stage("a", &a, &mut ws.pool));
     progress(Progress::StageDone("a"));
     let triangles = scene.mesh.triangles.len() as u64;
     if triangles > 0 {
         work_of(p_b, progress)(triangles, triangles);
     }
-    out.push(image_stage("b", &b));
+    out.push(image_stage("b", &b, &mut ws.pool));
     progress(Progress::StageDone("b"));
 
     // The SZ depths back from their stage for the shadow test, then returned.
@@ -323,31 +367,44 @@ pub fn render_section1_fitted(
         &mut work_of(p_mask, progress),
     );
     swap_depth(&mut out, &mut sz);
+    let mut mask_view = ws.pool.take_u8(mask.len() * 3);
+    mask_view.extend(mask.iter().flat_map(|m| [*m, *m, *m]));
+    let mut mask_data = ws.pool.take_u8(mask.len());
+    mask_data.extend_from_slice(&mask);
     out.push(Stage {
         name: "shadow-mask",
         width: vp.width,
         height: vp.height,
-        view: mask.iter().flat_map(|m| [*m, *m, *m]).collect(),
+        view: mask_view,
         data: StageData::U8 {
             channels: 1,
-            data: mask.clone(),
+            data: mask_data,
         },
     });
     progress(Progress::StageDone("shadow-mask"));
 
     let fin = section1::s5_composite(&a.to_pixmap(), &b.to_pixmap(), &mask)?;
-    let rgb = pixmap_rgb(&fin);
+    let rgb = pixmap_rgb(&fin, &mut ws.pool);
+    let mut view = ws.pool.take_u8(rgb.len());
+    view.extend_from_slice(&rgb);
     out.push(Stage {
         name: "final",
         width: vp.width,
         height: vp.height,
-        view: rgb.clone(),
+        view,
         data: StageData::U8 {
             channels: 3,
             data: rgb,
         },
     });
     progress(Progress::StageDone("final"));
+    // The frame's own buffers, kept for the next.
+    ws.pool.give_u8(sz.ids.take());
+    ws.pool.give_u8(sc.ids.take());
+    ws.pool.give_vec3(sc.position);
+    ws.pool.give_rgb(a.rgb);
+    ws.pool.give_rgb(b.rgb);
+    ws.pool.give_u8(mask);
     Ok(out)
 }
 

@@ -471,6 +471,23 @@ fn render_any(
     settings: &Settings,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(BuiltScene, Vec<Stage>, usize, f64), Usage> {
+    render_any_in(
+        authored,
+        name,
+        settings,
+        &mut sylva::render::Frame::new(),
+        progress,
+    )
+}
+
+/// [`render_any`] on the buffers `frame` kept from earlier frames.
+fn render_any_in(
+    authored: Option<&Authored>,
+    name: &str,
+    settings: &Settings,
+    frame: &mut sylva::render::Frame,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(BuiltScene, Vec<Stage>, usize, f64), Usage> {
     let t0 = Instant::now();
     let mut build = 0.0;
     let mut each = |event: Progress| {
@@ -480,8 +497,8 @@ fn render_any(
         progress(&event)
     };
     let r = match authored {
-        Some(au) => sylva::render::render_authored(au, settings, &mut each)?,
-        None => sylva::render::render(name, settings, &mut each)?,
+        Some(au) => sylva::render::render_authored_in(au, settings, frame, &mut each)?,
+        None => sylva::render::render_in(name, settings, frame, &mut each)?,
     };
     let boxes = r.scene.media_boxes();
     Ok((r.scene, r.stages, boxes, build))
@@ -598,25 +615,30 @@ fn bench(a: &BenchArgs, m: &ArgMatches, rep: &mut Reporter) -> Result<(), Usage>
         let mut triangles = 0;
         let mut boxes = 0;
         let mut build = 0.0;
+        // Run after run, as frame after frame: the buffers of one are
+        // kept for the next (`spec/architecture.md`, "What a frame keeps").
+        let mut frame = sylva::render::Frame::new();
         for run in 0..a.runs {
             rep.begin(&format!("{name} (run {}/{})", run + 1, a.runs));
             let mut last = Instant::now();
             let mut k = 0;
             let authored = job.authored.iter().find(|x| x.name == *name);
-            let (scene, _, b, built) = render_any(authored, name, &settings, &mut |e| {
-                let Progress::StageDone(stage) = *e else {
-                    rep.event(e);
-                    return;
-                };
-                let now = Instant::now();
-                if totals.len() <= k {
-                    totals.push((stage, Vec::new()));
-                }
-                totals[k].1.push((now - last).as_secs_f64());
-                k += 1;
-                last = now;
-            })?;
+            let (scene, stages, b, built) =
+                render_any_in(authored, name, &settings, &mut frame, &mut |e| {
+                    let Progress::StageDone(stage) = *e else {
+                        rep.event(e);
+                        return;
+                    };
+                    let now = Instant::now();
+                    if totals.len() <= k {
+                        totals.push((stage, Vec::new()));
+                    }
+                    totals[k].1.push((now - last).as_secs_f64());
+                    k += 1;
+                    last = now;
+                })?;
             rep.end();
+            frame.recycle(stages);
             if let Some(first) = totals.first_mut() {
                 if let Some(t) = first.1.last_mut() {
                     *t = (*t - built).max(0.0);

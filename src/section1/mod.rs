@@ -62,11 +62,91 @@ pub fn id_at(ids: &Pixmap, i: usize) -> u32 {
     id_from_idcolor([p.red(), p.green(), p.blue()])
 }
 
-/// An ID pixmap cleared to IDcolor 0 (opaque black).
-fn id_pixmap(width: u32, height: u32) -> Pixmap {
-    let mut p = Pixmap::new(width, height).expect("validated size");
+/// An ID pixmap cleared to IDcolor 0 (opaque black), on a buffer of `pool`:
+/// every byte is written, so it is the pixmap a fresh allocation gives.
+fn id_pixmap(pool: &mut Pool, width: u32, height: u32) -> Pixmap {
+    let n = width as usize * height as usize * 4;
+    let mut bytes = pool.take_u8(n);
+    bytes.resize(n, 0);
+    let size = tiny_skia::IntSize::from_wh(width, height).expect("validated size");
+    let mut p = Pixmap::from_vec(bytes, size).expect("validated size");
     p.fill(tiny_skia::Color::BLACK);
     p
+}
+
+/// Buffers a frame gave back, kept for the next frame by element type
+/// (`spec/architecture.md`, "What a frame keeps"). A buffer taken is empty
+/// (length 0) and is filled by its taker exactly as a new one would be, so a
+/// render gives the same bits with a new pool or a used one; only the
+/// allocation, and the pages behind it, are reused.
+#[derive(Debug, Default)]
+pub struct Pool {
+    u8s: Vec<Vec<u8>>,
+    f32s: Vec<Vec<f32>>,
+    rgbs: Vec<Vec<[f32; 3]>>,
+    vec3s: Vec<Vec<Vec3>>,
+}
+
+/// The kept buffer of the smallest capacity that holds `n` (the first such
+/// in the list), else a new one; empty either way.
+fn take_from<T>(list: &mut Vec<Vec<T>>, n: usize) -> Vec<T> {
+    let mut best: Option<usize> = None;
+    for (k, v) in list.iter().enumerate() {
+        if v.capacity() >= n && best.is_none_or(|b| v.capacity() < list[b].capacity()) {
+            best = Some(k);
+        }
+    }
+    match best {
+        Some(k) => {
+            let mut v = list.swap_remove(k);
+            v.clear();
+            v
+        }
+        None => Vec::with_capacity(n),
+    }
+}
+
+impl Pool {
+    /// An empty byte buffer with room for `n`.
+    pub fn take_u8(&mut self, n: usize) -> Vec<u8> {
+        take_from(&mut self.u8s, n)
+    }
+    /// An empty float buffer with room for `n`.
+    pub fn take_f32(&mut self, n: usize) -> Vec<f32> {
+        take_from(&mut self.f32s, n)
+    }
+    /// An empty RGB buffer with room for `n`.
+    pub fn take_rgb(&mut self, n: usize) -> Vec<[f32; 3]> {
+        take_from(&mut self.rgbs, n)
+    }
+    /// An empty position buffer with room for `n`.
+    pub fn take_vec3(&mut self, n: usize) -> Vec<Vec3> {
+        take_from(&mut self.vec3s, n)
+    }
+    /// Keep a byte buffer for a later frame.
+    pub fn give_u8(&mut self, v: Vec<u8>) {
+        if v.capacity() > 0 {
+            self.u8s.push(v);
+        }
+    }
+    /// Keep a float buffer for a later frame.
+    pub fn give_f32(&mut self, v: Vec<f32>) {
+        if v.capacity() > 0 {
+            self.f32s.push(v);
+        }
+    }
+    /// Keep an RGB buffer for a later frame.
+    pub fn give_rgb(&mut self, v: Vec<[f32; 3]>) {
+        if v.capacity() > 0 {
+            self.rgbs.push(v);
+        }
+    }
+    /// Keep a position buffer for a later frame.
+    pub fn give_vec3(&mut self, v: Vec<Vec3>) {
+        if v.capacity() > 0 {
+            self.vec3s.push(v);
+        }
+    }
 }
 
 /// Paper A3: `light_from_world` and the SZ-buffer's clip transform.
@@ -251,10 +331,12 @@ fn draw<const N: usize>(
     }
 }
 
-/// Buffers the passes of one render share. Only allocations and the camera's
-/// vertex projection are reused (the projection only when the transform and
-/// viewport are exactly the same), so a pass gives the same bits with a new
-/// workspace or a used one.
+/// Buffers the passes of one render share, and that a frame keeps for the
+/// next (`spec/architecture.md`, "What a frame keeps"). Only allocations
+/// and the camera's vertex projection are reused (the projection only when
+/// the transform and viewport are exactly the same, and never from one
+/// frame to the next: [`Workspace::begin_frame`]), so a pass gives the same
+/// bits with a new workspace or a used one.
 #[derive(Debug, Default)]
 pub struct Workspace {
     projected: Vec<gl::Projected>,
@@ -264,6 +346,9 @@ pub struct Workspace {
     lit: Vec<[f32; 8]>,
     shade: Vec<f32>,
     slot: Vec<u32>,
+    colors: Vec<[u8; 3]>,
+    /// Buffers of stages and images given back for the next frame.
+    pub pool: Pool,
 }
 
 /// No entry yet in the deferred passes' lighting table.
@@ -279,6 +364,23 @@ const OUTSIDE: gl::Projected = gl::Projected {
 };
 
 impl Workspace {
+    /// Start a frame: the scene's vertices may have moved since the last
+    /// one, so the kept vertex projection is forgotten (its allocation is
+    /// kept).
+    pub fn begin_frame(&mut self) {
+        self.projected_for = None;
+    }
+
+    /// The IDcolor of every triangle (A1), in the kept table.
+    fn idcolors(&mut self, scene: &Scene) -> Result<Vec<[u8; 3]>, Error> {
+        let mut colors = core::mem::take(&mut self.colors);
+        colors.clear();
+        for ti in 0..scene.mesh.triangles.len() {
+            colors.push(idcolor_from_index(ti)?);
+        }
+        Ok(colors)
+    }
+
     /// Each vertex inside the clip volume projected once for all its triangles;
     /// [`OUTSIDE`] for the others.
     fn projection(&mut self, scene: &Scene, m: &Mat4, vp: Viewport) -> &[gl::Projected] {
@@ -360,13 +462,17 @@ pub fn sz_pass_with(
         width: size,
         height: size,
     };
-    let mut ids = id_pixmap(size, size);
-    let colors: Vec<[u8; 3]> = (0..scene.mesh.triangles.len())
-        .map(idcolor_from_index)
-        .collect::<Result<_, _>>()?;
+    let colors = ws.idcolors(scene)?;
+    let mut ids = id_pixmap(&mut ws.pool, size, size);
     // The SZ depth is the pass's depth buffer itself: every fragment that
     // writes an IDcolor has just written its depth there.
-    let mut depth = DepthBuffer::new(vp);
+    let mut data = ws.pool.take_f32(size as usize * size as usize);
+    data.resize(size as usize * size as usize, gl::DEPTH_CLEAR);
+    let mut depth = DepthBuffer {
+        width: size,
+        height: size,
+        data,
+    };
     {
         let px = ids.pixels_mut();
         draw::<UV>(
@@ -382,6 +488,7 @@ pub fn sz_pass_with(
             work,
         );
     }
+    ws.colors = colors;
     let depth = depth.data;
     Ok(SzBuffer {
         ids,
@@ -422,11 +529,11 @@ pub fn sc_pass(
     let clip_from_world = scene
         .camera
         .clip_from_world(vp.width as f32 / vp.height as f32);
-    let mut ids = id_pixmap(vp.width, vp.height);
-    let mut position = vec![Vec3::ZERO; (vp.width * vp.height) as usize];
-    let colors: Vec<[u8; 3]> = (0..scene.mesh.triangles.len())
-        .map(idcolor_from_index)
-        .collect::<Result<_, _>>()?;
+    let colors = ws.idcolors(scene)?;
+    let mut ids = id_pixmap(&mut ws.pool, vp.width, vp.height);
+    let n = (vp.width * vp.height) as usize;
+    let mut position = ws.pool.take_vec3(n);
+    position.resize(n, Vec3::ZERO);
     let mesh = &scene.mesh;
     {
         let px = ids.pixels_mut();
@@ -450,6 +557,7 @@ pub fn sc_pass(
         );
         ws.give_depth(depth);
     }
+    ws.colors = colors;
     Ok(ScBuffer {
         ids,
         position,
@@ -673,8 +781,12 @@ fn shade_from_sc<const N: usize, const T: usize>(
         .clip_from_world(vp.width as f32 / vp.height as f32);
     let eye_z = scene.camera.eye_z();
     let sky = [scene.sky.x, scene.sky.y, scene.sky.z];
-    let mut rgb: [Vec<[f32; 3]>; T] =
-        core::array::from_fn(|_| vec![sky; (vp.width * vp.height) as usize]);
+    let n = (vp.width * vp.height) as usize;
+    let mut rgb: [Vec<[f32; 3]>; T] = core::array::from_fn(|_| {
+        let mut v = ws.pool.take_rgb(n);
+        v.resize(n, sky);
+        v
+    });
     let mesh = &scene.mesh;
     let lighting = GlLighting::new(eye_z, &scene.light);
     // Per-vertex lighting only for the corners of visible triangles, each
