@@ -155,6 +155,20 @@ fn pixmap_rgb(p: &Pixmap, pool: &mut section1::Pool) -> Vec<u8> {
     v
 }
 
+/// [`Image::to_pixmap`] on a buffer of `pool` (the same bytes: each pixel
+/// opaque, its channels by A16).
+fn pixmap_in(img: &Image, pool: &mut section1::Pool) -> Result<Pixmap, Error> {
+    let mut bytes = pool.take_u8(img.rgb.len() * 4);
+    bytes.extend(
+        img.rgb
+            .iter()
+            .flat_map(|c| [to_u8(c[0]), to_u8(c[1]), to_u8(c[2]), 255]),
+    );
+    tiny_skia::IntSize::from_wh(img.width, img.height)
+        .and_then(|size| Pixmap::from_vec(bytes, size))
+        .ok_or_else(|| Error::Degenerate(alloc::string::String::from("empty image")))
+}
+
 /// The buffers a frame keeps for the next: the §1 passes' workspace and the
 /// stage buffers given back ([`Frame::recycle`]); `spec/architecture.md`,
 /// "What a frame keeps". Rendering with a new frame or a used one gives the
@@ -383,7 +397,9 @@ pub fn render_section1_in(
     });
     progress(Progress::StageDone("shadow-mask"));
 
-    let fin = section1::s5_composite(&a.to_pixmap(), &b.to_pixmap(), &mask)?;
+    let a8 = pixmap_in(&a, &mut ws.pool)?;
+    let b8 = pixmap_in(&b, &mut ws.pool)?;
+    let (fin, mask) = section1::s5_composite_over(a8, &b8, mask)?;
     let rgb = pixmap_rgb(&fin, &mut ws.pool);
     let mut view = ws.pool.take_u8(rgb.len());
     view.extend_from_slice(&rgb);
@@ -405,6 +421,8 @@ pub fn render_section1_in(
     ws.pool.give_rgb(a.rgb);
     ws.pool.give_rgb(b.rgb);
     ws.pool.give_u8(mask);
+    ws.pool.give_u8(fin.take());
+    ws.pool.give_u8(b8.take());
     Ok(out)
 }
 

@@ -579,7 +579,10 @@ pub struct Image {
 /// Paper A16: a colour value in `[0, 1]` to an 8-bit channel,
 /// `floor(clamp(c, 0, 1)·255 + 0.5)`, no gamma (GL 1.x writes lit values as they are).
 pub fn to_u8(c: f32) -> u8 {
-    math::floor(c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+    // `clamp(c, 0, 1)·255 + 0.5` is in `[0.5, 255.5]` (or NaN): the cast
+    // truncates toward zero, which is `floor` for a value ≥ 0, and casts
+    // NaN to 0 as `floor` would leave it for the cast.
+    (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 
 impl Image {

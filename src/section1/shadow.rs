@@ -63,7 +63,9 @@ pub fn shadow_test(p: Vec3, id1: u32, sz: &SzBuffer) -> ShadowTest {
     if c3_outside_sz(x_w, y_w, vp.width, vp.height) {
         return outside;
     }
-    let i = gl::image_index(math::floor64(x_w) as u32, math::floor64(y_w) as u32, vp);
+    // Inside the buffer `x_w, y_w ≥ 0`: truncation toward zero is the
+    // texel's floor.
+    let i = gl::image_index(x_w as u32, y_w as u32, vp);
     if c3_empty_sz_texel(id_at(&sz.ids, i)) {
         return outside;
     }
@@ -234,6 +236,14 @@ pub fn shadow_mask_with(
 /// tiny-skia (`BlendMode::SourceOver` of the opaque B, nearest filtering): a pixel takes B's
 /// colour where the mask is 255 and keeps A's where it is 0.
 pub fn s5_composite(a: &Pixmap, b: &Pixmap, mask: &[u8]) -> Result<Pixmap, Error> {
+    s5_composite_over(a.clone(), b, mask.to_vec()).map(|(out, _)| out)
+}
+
+/// [`s5_composite`] drawn into `a` itself (the same pixels: the composite
+/// starts from a copy of A), the mask taken by value and given back with
+/// the result, so a caller that keeps buffers from frame to frame allocates
+/// neither.
+pub fn s5_composite_over(a: Pixmap, b: &Pixmap, mask: Vec<u8>) -> Result<(Pixmap, Vec<u8>), Error> {
     let size = IntSize::from_wh(a.width(), a.height())
         .ok_or_else(|| Error::Degenerate(alloc::string::String::from("empty image")))?;
     if b.width() != a.width()
@@ -244,16 +254,16 @@ pub fn s5_composite(a: &Pixmap, b: &Pixmap, mask: &[u8]) -> Result<Pixmap, Error
             "images A, B and the shadow mask differ in size",
         )));
     }
-    let mask = Mask::from_vec(mask.to_vec(), size)
+    let mask = Mask::from_vec(mask, size)
         .ok_or_else(|| Error::Degenerate(alloc::string::String::from("shadow mask size")))?;
-    let mut out = a.clone();
+    let mut out = a;
     let paint = PixmapPaint {
         opacity: 1.0,
         blend_mode: BlendMode::SourceOver,
         quality: FilterQuality::Nearest,
     };
     out.draw_pixmap(0, 0, b.as_ref(), &paint, Transform::identity(), Some(&mask));
-    Ok(out)
+    Ok((out, mask.take()))
 }
 
 /// The float counterpart of [`s5_composite`]: B where the mask is set, else A.
