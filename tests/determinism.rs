@@ -230,3 +230,84 @@ fn supersample_box_filter_by_hand() {
     };
     assert!(resolve_supersample(vec![wrong], 2, 1, 1).is_err());
 }
+
+/// A frame's kept buffers change no bit (`spec/architecture.md`, "What a
+/// frame keeps"): frames rendered one after the other on one
+/// `render::Frame`, each giving its stages back, equal the same frames
+/// rendered fresh, stage by stage (data and view). The frames move in the
+/// wind under the same camera and change size (the kept buffers are larger
+/// than needed, then smaller).
+#[test]
+fn a_frame_kept_from_frame_to_frame_gives_the_bits_of_fresh_buffers() {
+    use sylva::render::{render, render_in, Frame};
+    let frames: Vec<Settings> = [
+        ("0", "120", "90"),
+        ("1.3", "120", "90"),
+        ("0.4", "64", "48"),
+        ("2", "130", "100"),
+    ]
+    .iter()
+    .map(|(t, w, h)| {
+        let mut s = small();
+        s.apply("wind-speed", "2").unwrap();
+        s.apply("wind-gust", "1").unwrap();
+        s.apply("time", t).unwrap();
+        s.apply("width", w).unwrap();
+        s.apply("height", h).unwrap();
+        s
+    })
+    .collect();
+    let mut frame = Frame::new();
+    let mut previous: Option<Vec<(&'static str, u64)>> = None;
+    for s in &frames {
+        let kept = render_in("broadleaf", s, &mut frame, &mut |_| {}).unwrap();
+        let fresh = render("broadleaf", s, &mut |_| {}).unwrap();
+        assert_eq!(kept.stages.len(), 8);
+        assert_eq!(kept.stages, fresh.stages);
+        let digests: Vec<_> = kept
+            .stages
+            .iter()
+            .map(|st| (st.name, st.digest()))
+            .collect();
+        // Each frame differs from the one before it in every stage that
+        // the SZ and SC passes make, so a stale buffer would show.
+        if let Some(p) = &previous {
+            for (a, b) in p.iter().zip(&digests).take(4) {
+                assert_ne!(a.1, b.1, "stage {} did not change", a.0);
+            }
+        }
+        previous = Some(digests);
+        frame.recycle(kept.stages);
+    }
+}
+
+/// A workspace kept from one frame to the next forgets its vertex
+/// projection at the frame's start (`Workspace::begin_frame`): the SC pass
+/// of a frame in which the vertices moved under the same camera, on the
+/// workspace of the frame before, equals the pass on a new workspace.
+#[test]
+fn a_kept_workspace_projects_the_moved_vertices_of_the_next_frame() {
+    use sylva::gl::Viewport;
+    use sylva::section1::{sc_pass, Workspace};
+    let at = |t: &str| {
+        let mut s = small();
+        s.apply("wind-speed", "2").unwrap();
+        s.apply("wind-gust", "1").unwrap();
+        s.apply("time", t).unwrap();
+        scenes::build("broadleaf", &s).unwrap()
+    };
+    let (first, next) = (at("0"), at("1.3"));
+    assert_eq!(first.camera, next.camera);
+    assert_ne!(first.mesh.positions, next.mesh.positions);
+    let vp = Viewport {
+        width: 120,
+        height: 90,
+    };
+    let mut ws = Workspace::default();
+    let before = sc_pass(&first, vp, &mut ws, &mut |_, _| {}).unwrap();
+    ws.begin_frame();
+    let kept = sc_pass(&next, vp, &mut ws, &mut |_, _| {}).unwrap();
+    let fresh = sc_pass(&next, vp, &mut Workspace::default(), &mut |_, _| {}).unwrap();
+    assert_ne!(before, fresh);
+    assert_eq!(kept, fresh);
+}
