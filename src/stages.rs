@@ -373,11 +373,13 @@ pub fn render_section1_in(
         }
     };
     swap_depth(&mut out, &mut sz);
-    let mask = section1::shadow_mask_with(
+    let mask_buffer = ws.pool.take_u8(sc.position.len());
+    let mask = section1::shadow_mask_into(
         scene,
         &sc,
         &sz,
         settings.shadow_mode,
+        mask_buffer,
         &mut work_of(p_mask, progress),
     );
     swap_depth(&mut out, &mut sz);

@@ -125,6 +125,20 @@ pub fn shadow_mask_with(
     mode: ShadowMode,
     work: &mut dyn FnMut(u64, u64),
 ) -> Vec<u8> {
+    shadow_mask_into(scene, sc, sz, mode, Vec::new(), work)
+}
+
+/// [`shadow_mask_with`] written into `out` (emptied first; a buffer kept
+/// from an earlier frame, or a new one: the same mask).
+pub fn shadow_mask_into(
+    scene: &Scene,
+    sc: &ScBuffer,
+    sz: &SzBuffer,
+    mode: ShadowMode,
+    mut out: Vec<u8>,
+    work: &mut dyn FnMut(u64, u64),
+) -> Vec<u8> {
+    out.clear();
     let (w, h) = (sc.viewport.width.max(1) as usize, sc.viewport.height as u64);
     let mut row_done = |i: usize| {
         if (i + 1).is_multiple_of(w) {
@@ -132,13 +146,11 @@ pub fn shadow_mask_with(
         }
     };
     match mode {
-        ShadowMode::Sz => (0..sc.position.len())
-            .map(|i| {
-                let m = sz_mask_at(sc, sz, i);
-                row_done(i);
-                m
-            })
-            .collect(),
+        ShadowMode::Sz => out.extend((0..sc.position.len()).map(|i| {
+            let m = sz_mask_at(sc, sz, i);
+            row_done(i);
+            m
+        })),
         ShadowMode::Pcf(k) => {
             let r = (k / 2) as i64;
             let vp = sz.viewport;
@@ -175,13 +187,11 @@ pub fn shadow_mask_with(
                 }
                 to_u8(shadowed as f32 / ((2 * r + 1) * (2 * r + 1)) as f32)
             };
-            (0..sc.position.len())
-                .map(|i| {
-                    let m = pixel(i);
-                    row_done(i);
-                    m
-                })
-                .collect()
+            out.extend((0..sc.position.len()).map(|i| {
+                let m = pixel(i);
+                row_done(i);
+                m
+            }))
         }
         ShadowMode::Exact => {
             let m = &scene.mesh;
@@ -221,15 +231,14 @@ pub fn shadow_mask_with(
                     0
                 }
             };
-            (0..sc.position.len())
-                .map(|i| {
-                    let m = pixel(i);
-                    row_done(i);
-                    m
-                })
-                .collect()
+            out.extend((0..sc.position.len()).map(|i| {
+                let m = pixel(i);
+                row_done(i);
+                m
+            }))
         }
     }
+    out
 }
 
 /// Paper S5 (§1.2 step 5, Fig. 5): B drawn over A through the shadow mask with
