@@ -336,7 +336,10 @@ fn draw<const N: usize>(
 /// and the camera's vertex projection are reused (the projection only when
 /// the transform and viewport are exactly the same, and never from one
 /// frame to the next: [`Workspace::begin_frame`]), so a pass gives the same
-/// bits with a new workspace or a used one.
+/// bits with a new workspace or a used one. A workspace serves one scene at
+/// a time: before it draws another scene, or the same one with moved
+/// vertices, call [`Workspace::begin_frame`] (the projection's key is the
+/// transform and viewport, not the vertices).
 #[derive(Debug, Default)]
 pub struct Workspace {
     projected: Vec<gl::Projected>,
