@@ -263,21 +263,54 @@ fn exr_attributes(info: &RunInfo, digest: u64) -> Vec<(&'static str, String)> {
 /// same bytes: each header's attributes are in name order
 /// ([`sort_exr_attributes`]).
 pub fn encode_exr(info: &RunInfo, stages: &[Stage]) -> Result<Option<Vec<u8>>, Error> {
-    let digests: Vec<u64> = stages.iter().map(Stage::digest).collect();
+    let digests = crate::stages::digests(stages);
     encode_exr_with(info, stages, &digests)
 }
 
-/// [`encode_exr`] with each stage's digest already computed.
+/// The deflate level of the EXR's ZIP blocks (1 of zlib's 0–9): the
+/// fastest level that still finds repeats. The file is lossless at any
+/// level; level 1 writes `broadleaf-1m`'s float stages about three times
+/// as fast as the exr crate's level 4, in a file about a sixth larger
+/// (`spec/decisions.md`, "OpenEXR beside PFM").
+pub const EXR_ZIP_LEVEL: u8 = 1;
+
+/// Scan lines in one ZIP block of the EXR (OpenEXR's `ZIP_COMPRESSION`).
+const EXR_ZIP_LINES: usize = 16;
+
+/// [`encode_exr`] with each stage's digest already computed. The headers and
+/// offset tables are the exr crate's; each block is compressed here
+/// ([`exr_zip_block`]), straight from the stage's data.
 fn encode_exr_with(
     info: &RunInfo,
     stages: &[Stage],
     digests: &[u64],
 ) -> Result<Option<Vec<u8>>, Error> {
-    use exr::image::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer};
-    use exr::meta::attribute::{AttributeValue, IntegerBounds, Text};
-    use exr::meta::header::{ImageAttributes, LayerAttributes};
+    use exr::block::chunk::{Chunk, CompressedBlock, CompressedScanLineBlock};
+    use exr::block::writer::ChunksWriter;
+    use exr::compression::Compression;
+    use exr::meta::attribute::{
+        AttributeValue, ChannelDescription, ChannelList, IntegerBounds, LineOrder, SampleType, Text,
+    };
+    use exr::meta::header::{Header, ImageAttributes, LayerAttributes};
+    use exr::meta::BlockDescription;
     let text = |s: &str| Text::from_slice_unchecked(s.as_bytes());
-    let mut layers = exr::image::Layers::new();
+    let display = stages
+        .iter()
+        .find(|st| st.name == "final")
+        .or_else(|| {
+            stages
+                .iter()
+                .find(|st| matches!(st.data, StageData::F32 { .. }))
+        })
+        .map(|st| (st.width as usize, st.height as usize));
+    let Some(display) = display else {
+        return Ok(None);
+    };
+    let shared = ImageAttributes::new(IntegerBounds::from_dimensions(display));
+    let mut headers = exr::meta::Headers::new();
+    // Per part: the stage's data, its channel count, and its channels' data
+    // indices in the file's (name) order.
+    let mut parts: Vec<(&Stage, &[f32], usize, Vec<usize>)> = Vec::new();
     for (st, digest) in stages.iter().zip(digests) {
         let StageData::F32 { channels, data } = &st.data else {
             continue;
@@ -287,13 +320,15 @@ fn encode_exr_with(
         } else {
             &EXR_RGB
         };
-        let n = *channels as usize;
-        let list = names
+        let mut order: Vec<usize> = (0..names.len()).collect();
+        order.sort_by(|a, b| names[*a].cmp(names[*b]));
+        let list = order
             .iter()
-            .enumerate()
-            .map(|(k, c)| {
-                let values: Vec<f32> = data.iter().skip(k).step_by(n).copied().collect();
-                AnyChannel::new(text(&format!("{}.{c}", st.name)), FlatSamples::F32(values))
+            .map(|k| {
+                ChannelDescription::named(
+                    text(&format!("{}.{}", st.name, names[*k])),
+                    SampleType::F32,
+                )
             })
             .collect();
         let mut attributes = LayerAttributes::named(text(st.name));
@@ -303,33 +338,82 @@ fn encode_exr_with(
                 .other
                 .insert(text(k), AttributeValue::Text(text(&v)));
         }
-        layers.push(Layer::new(
-            (st.width as usize, st.height as usize),
-            attributes,
-            Encoding::SMALL_LOSSLESS,
-            AnyChannels::sort(list),
-        ));
+        let mut header = Header::new(text(st.name), (st.width as usize, st.height as usize), list)
+            .with_encoding(
+                Compression::ZIP16,
+                BlockDescription::ScanLines,
+                LineOrder::Increasing,
+            );
+        header.channels = ChannelList::new(header.channels.list);
+        header.shared_attributes = shared.clone();
+        header.own_attributes = attributes;
+        headers.push(header);
+        parts.push((st, data, *channels as usize, order));
     }
-    let Some(first) = layers.first() else {
+    if parts.is_empty() {
         return Ok(None);
-    };
-    let display = stages
-        .iter()
-        .find(|st| st.name == "final")
-        .map(|st| (st.width as usize, st.height as usize))
-        .unwrap_or((first.size.0, first.size.1));
-    let image = Image::from_layers(
-        ImageAttributes::new(IntegerBounds::from_dimensions(display)),
-        layers,
-    );
+    }
     let mut bytes = std::io::Cursor::new(Vec::new());
-    exr::image::write::WritableImage::write(&image)
-        .non_parallel()
-        .to_buffered(&mut bytes)
-        .map_err(|e| Error::Io(format!("writing the EXR: {e}")))?;
+    let mut raw = Vec::new();
+    let mut scratch = Vec::new();
+    exr::block::write(&mut bytes, headers, true, |_, writer| {
+        for (layer_index, (st, data, n, order)) in parts.iter().enumerate() {
+            let (w, h) = (st.width as usize, st.height as usize);
+            for (block, y0) in (0..h).step_by(EXR_ZIP_LINES).enumerate() {
+                raw.clear();
+                for y in y0..(y0 + EXR_ZIP_LINES).min(h) {
+                    let row = &data[y * w * n..(y + 1) * w * n];
+                    for k in order {
+                        for v in row.iter().skip(*k).step_by(*n) {
+                            raw.extend_from_slice(&v.to_le_bytes());
+                        }
+                    }
+                }
+                let chunk = Chunk {
+                    layer_index,
+                    compressed_block: CompressedBlock::ScanLine(CompressedScanLineBlock {
+                        y_coordinate: y0 as i32,
+                        compressed_pixels_le: exr_zip_block(&raw, &mut scratch),
+                    }),
+                };
+                writer.write_chunk(block, chunk)?;
+            }
+        }
+        Ok(())
+    })
+    .map_err(|e| Error::Io(format!("writing the EXR: {e}")))?;
     let mut bytes = bytes.into_inner();
     sort_exr_attributes(&mut bytes)?;
     Ok(Some(bytes))
+}
+
+/// One block of OpenEXR's `ZIP_COMPRESSION`: the little-endian samples
+/// `raw` split into their even and odd bytes, each byte replaced by its
+/// difference to the one before plus 128, then zlib at [`EXR_ZIP_LEVEL`].
+/// A block that would not shrink is stored as `raw`, as the format says.
+pub fn exr_zip_block(raw: &[u8], scratch: &mut Vec<u8>) -> Vec<u8> {
+    let half = raw.len().div_ceil(2);
+    scratch.clear();
+    scratch.resize(raw.len(), 0);
+    let (even, odd) = scratch.split_at_mut(half);
+    for (i, pair) in raw.chunks(2).enumerate() {
+        even[i] = pair[0];
+        if let Some(b) = pair.get(1) {
+            odd[i] = *b;
+        }
+    }
+    let mut previous = scratch.first().copied().unwrap_or(0);
+    for b in scratch.iter_mut().skip(1) {
+        let here = *b;
+        *b = here.wrapping_sub(previous).wrapping_add(128);
+        previous = here;
+    }
+    let zipped = miniz_oxide::deflate::compress_to_vec_zlib(scratch, EXR_ZIP_LEVEL);
+    if zipped.len() < raw.len() {
+        zipped
+    } else {
+        raw.to_vec()
+    }
 }
 
 /// Put the attributes of each header of an OpenEXR file in byte order of
@@ -492,7 +576,7 @@ pub fn manifest_json(info: &RunInfo, stages: &[Stage]) -> String {
 /// EXR holds has `"exr"` (the file) and `"layer"`; `"data"` is the file
 /// `sylva check` reads (the EXR only with `exr`).
 pub fn manifest_json_as(info: &RunInfo, stages: &[Stage], format: Format) -> String {
-    let digests: Vec<u64> = stages.iter().map(Stage::digest).collect();
+    let digests = crate::stages::digests(stages);
     manifest_json_with(info, stages, format, &digests)
 }
 
@@ -613,7 +697,7 @@ pub fn write_render_in(
     format: Format,
 ) -> Result<PathBuf, Error> {
     // Each digest once, for the EXR's attributes and the manifest.
-    let digests: Vec<u64> = stages.iter().map(Stage::digest).collect();
+    let digests = crate::stages::digests(stages);
     write_atomically(out_dir, name, |dir| {
         for st in stages {
             write_stage_as(dir, st, format)?;

@@ -96,6 +96,92 @@ impl Stage {
     }
 }
 
+/// Independent FNV-1a chains [`digests`] advances side by side.
+pub const DIGEST_LANES: usize = 4;
+/// Bytes each of [`digests`]' chains takes at a time.
+const DIGEST_BLOCK: usize = 4096;
+
+/// Copy up to [`DIGEST_BLOCK`] raw bytes of `data` from byte `offset` into
+/// `buf`; the count copied. `offset` is a multiple of 4.
+fn digest_fill(data: &StageData, offset: usize, buf: &mut [u8; DIGEST_BLOCK]) -> usize {
+    match data {
+        StageData::U8 { data, .. } => {
+            let src = &data[offset.min(data.len())..];
+            let n = src.len().min(DIGEST_BLOCK);
+            buf[..n].copy_from_slice(&src[..n]);
+            n
+        }
+        StageData::F32 { data, .. } => {
+            let src = &data[(offset / 4).min(data.len())..];
+            let n = src.len().min(DIGEST_BLOCK / 4);
+            for (out, v) in buf.chunks_exact_mut(4).zip(&src[..n]) {
+                out.copy_from_slice(&v.to_le_bytes());
+            }
+            4 * n
+        }
+    }
+}
+
+/// Every stage's [`Stage::digest`], the same values: the stages' chains
+/// are independent, so [`DIGEST_LANES`] of them advance together, a block
+/// at a time, and the processor overlaps their multiplies (one chain alone
+/// waits for each multiply before the next byte).
+pub fn digests(stages: &[Stage]) -> Vec<u64> {
+    let mut out = alloc::vec![FNV_OFFSET; stages.len()];
+    let sizes: Vec<usize> = stages
+        .iter()
+        .map(|st| match &st.data {
+            StageData::U8 { data, .. } => data.len(),
+            StageData::F32 { data, .. } => 4 * data.len(),
+        })
+        .collect();
+    // Per lane: the stage it hashes and the byte it is at.
+    let mut lanes: [Option<(usize, usize)>; DIGEST_LANES] = [None; DIGEST_LANES];
+    let mut buf = [[0u8; DIGEST_BLOCK]; DIGEST_LANES];
+    let mut next = 0;
+    loop {
+        for lane in lanes.iter_mut() {
+            if lane.is_none() && next < stages.len() {
+                *lane = Some((next, 0));
+                next += 1;
+            }
+        }
+        if lanes.iter().all(Option::is_none) {
+            return out;
+        }
+        let mut len = [0usize; DIGEST_LANES];
+        let mut h = [FNV_OFFSET; DIGEST_LANES];
+        for (k, lane) in lanes.iter().enumerate() {
+            if let Some((s, offset)) = *lane {
+                len[k] = digest_fill(&stages[s].data, offset, &mut buf[k]);
+                h[k] = out[s];
+            }
+        }
+        let common = (0..DIGEST_LANES)
+            .filter(|k| lanes[*k].is_some())
+            .map(|k| len[k])
+            .min()
+            .unwrap_or(0);
+        // Idle lanes hash stale bytes into values nobody keeps.
+        for i in 0..common {
+            for k in 0..DIGEST_LANES {
+                h[k] ^= buf[k][i] as u64;
+                h[k] = h[k].wrapping_mul(FNV_PRIME);
+            }
+        }
+        for (k, lane) in lanes.iter_mut().enumerate() {
+            let Some((s, offset)) = *lane else { continue };
+            for b in &buf[k][common..len[k]] {
+                h[k] ^= *b as u64;
+                h[k] = h[k].wrapping_mul(FNV_PRIME);
+            }
+            out[s] = h[k];
+            let offset = offset + len[k];
+            *lane = (offset < sizes[s]).then_some((s, offset));
+        }
+    }
+}
+
 /// The 24-bit bijection used to colour ID views: multiply by an odd constant
 /// modulo 2^24, then xor the high half into the low. 0 stays 0 (no polygon
 /// stays black); neighbouring IDs get unrelated colours.

@@ -87,6 +87,66 @@ fn stage_digest_is_fnv1a64_of_the_raw_bytes() {
     }
 }
 
+/// `stages::digests` gives each stage FNV-1a 64 of its own raw bytes, for
+/// stages of many lengths side by side (empty, shorter than a block, a
+/// block and a byte, several blocks; 8-bit and float; more stages than
+/// lanes), and for a render's stages.
+#[test]
+fn digests_side_by_side_are_each_stages_fnv1a64() {
+    use sylva::stages::{digests, fnv1a64, Stage, StageData, DIGEST_LANES};
+    let byte = |i: usize| (i.wrapping_mul(2_654_435_761) >> 7) as u8;
+    let u8_stage = |n: usize| Stage {
+        name: "u8",
+        width: n as u32,
+        height: 1,
+        data: StageData::U8 {
+            channels: 1,
+            data: (0..n).map(byte).collect(),
+        },
+        view: Vec::new(),
+    };
+    let f32_stage = |n: usize| Stage {
+        name: "f32",
+        width: n as u32,
+        height: 1,
+        data: StageData::F32 {
+            channels: 1,
+            data: (0..n).map(|i| i as f32 * 0.37 - 5.0).collect(),
+        },
+        view: Vec::new(),
+    };
+    let mut stages = vec![
+        u8_stage(0),
+        u8_stage(1),
+        f32_stage(3),
+        u8_stage(4097),
+        f32_stage(1025),
+        u8_stage(20_000),
+        f32_stage(0),
+        f32_stage(9_000),
+        u8_stage(4096),
+    ];
+    assert!(stages.len() > DIGEST_LANES);
+    stages.extend(
+        render_section1(
+            &scenes::build("broadleaf", &small()).unwrap(),
+            &small(),
+            &mut |_| {},
+        )
+        .unwrap(),
+    );
+    let got = digests(&stages);
+    assert_eq!(got.len(), stages.len());
+    for (i, st) in stages.iter().enumerate() {
+        let bytes: Vec<u8> = match &st.data {
+            StageData::U8 { data, .. } => data.clone(),
+            StageData::F32 { data, .. } => data.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        };
+        assert_eq!(got[i], fnv1a64(&bytes), "stage {i} ({})", st.name);
+    }
+    assert!(digests(&[]).is_empty());
+}
+
 /// The render's shared workspace changes no bit: the pipeline's stages equal
 /// the public step functions run one by one with fresh buffers.
 #[test]

@@ -451,3 +451,34 @@ fn a_single_layer_exr_from_another_writer_reads_without_a_layer_name() {
     let e = sylva::compare::read_picture(&corpus.join("openexr-y-float-3x2.exr#final"));
     assert!(format!("{}", e.unwrap_err()).contains("no layer 'final' (layers: '')"));
 }
+
+/// One ZIP block as OpenEXR defines it, undone by hand: inflate, add the
+/// differences back (minus 128), put the even bytes and the odd bytes back
+/// in turn; that gives the samples again. A block that cannot shrink is
+/// stored as it is.
+#[test]
+fn an_exr_zip_block_undone_by_hand_gives_the_samples() {
+    use sylva::output::exr_zip_block;
+    let raw: Vec<u8> = (0..3000u32)
+        .flat_map(|i| ((i / 7) as f32 * 0.25).to_le_bytes())
+        .collect();
+    let mut scratch = Vec::new();
+    let zipped = exr_zip_block(&raw, &mut scratch);
+    assert!(zipped.len() < raw.len() / 4, "{} bytes", zipped.len());
+    let mut t = miniz_oxide::inflate::decompress_to_vec_zlib(&zipped).unwrap();
+    for i in 1..t.len() {
+        t[i] = (t[i - 1] as i32 + t[i] as i32 - 128) as u8;
+    }
+    let half = t.len().div_ceil(2);
+    let mut back = Vec::new();
+    for i in 0..half {
+        back.push(t[i]);
+        if half + i < t.len() {
+            back.push(t[half + i]);
+        }
+    }
+    assert_eq!(back, raw);
+    // Eleven bytes of noise cannot shrink under zlib's six bytes of framing.
+    let noise = [7u8, 200, 13, 99, 250, 1, 64, 128, 33, 177, 90];
+    assert_eq!(exr_zip_block(&noise, &mut scratch), noise.to_vec());
+}
