@@ -83,13 +83,28 @@ pub fn decode_pfm(bytes: &[u8]) -> Result<(u32, u32, u8, Vec<f32>), Error> {
     Ok((w, h, channels, data))
 }
 
+/// The deflate of every PNG a render writes: `image`'s fastest that still
+/// compresses (the `fdeflate` coder made for PNG). The stages' digests are
+/// of their raw data, so the PNG's compression changes no digest.
+pub const PNG_COMPRESSION: image::codecs::png::CompressionType =
+    image::codecs::png::CompressionType::Fast;
+/// The PNG row filter: adaptive (per row the filter with the smallest
+/// sum). A fixed `Up` filter saves about 0.02 s of `broadleaf-1m`'s
+/// writing for files about a sixth larger (`spec/performance.md`).
+pub const PNG_FILTER: image::codecs::png::FilterType = image::codecs::png::FilterType::Adaptive;
+
 fn png(path: &Path, width: u32, height: u32, channels: u8, data: &[u8]) -> Result<(), Error> {
     let color = if channels == 1 {
         image::ExtendedColorType::L8
     } else {
         image::ExtendedColorType::Rgb8
     };
-    image::save_buffer_with_format(path, data, width, height, color, image::ImageFormat::Png)
+    use image::codecs::png::PngEncoder;
+    use image::ImageEncoder;
+    let file = fs::File::create(path).map_err(|e| io(path, e))?;
+    // PNG_COMPRESSION and PNG_FILTER: `spec/formats.md`, "Files".
+    PngEncoder::new_with_quality(std::io::BufWriter::new(file), PNG_COMPRESSION, PNG_FILTER)
+        .write_image(data, width, height, color)
         .map_err(|e| io(path, e))
 }
 
@@ -360,12 +375,17 @@ fn encode_exr_with(
         for (layer_index, (st, data, n, order)) in parts.iter().enumerate() {
             let (w, h) = (st.width as usize, st.height as usize);
             for (block, y0) in (0..h).step_by(EXR_ZIP_LINES).enumerate() {
+                let lines = (y0 + EXR_ZIP_LINES).min(h) - y0;
                 raw.clear();
-                for y in y0..(y0 + EXR_ZIP_LINES).min(h) {
+                raw.resize(lines * w * n * 4, 0);
+                // Per line, per channel in name order, the line's samples.
+                let mut out = raw.chunks_exact_mut(4 * w);
+                for y in y0..y0 + lines {
                     let row = &data[y * w * n..(y + 1) * w * n];
-                    for k in order {
-                        for v in row.iter().skip(*k).step_by(*n) {
-                            raw.extend_from_slice(&v.to_le_bytes());
+                    for (k, line) in order.iter().zip(&mut out) {
+                        let samples = row.iter().skip(*k).step_by(*n);
+                        for (b, v) in line.chunks_exact_mut(4).zip(samples) {
+                            b.copy_from_slice(&v.to_le_bytes());
                         }
                     }
                 }
@@ -388,28 +408,34 @@ fn encode_exr_with(
 }
 
 /// One block of OpenEXR's `ZIP_COMPRESSION`: the little-endian samples
-/// `raw` split into their even and odd bytes, each byte replaced by its
-/// difference to the one before plus 128, then zlib at [`EXR_ZIP_LEVEL`].
+/// `raw` split into their even and odd bytes, each byte after the first
+/// replaced by its difference to the one before plus 128 (mod 256), then
+/// zlib at [`EXR_ZIP_LEVEL`].
 /// A block that would not shrink is stored as `raw`, as the format says.
 pub fn exr_zip_block(raw: &[u8], scratch: &mut Vec<u8>) -> Vec<u8> {
-    let half = raw.len().div_ceil(2);
+    let n = raw.len();
+    let half = n.div_ceil(2);
+    // `scratch` holds the split bytes, then (after them) their differences.
     scratch.clear();
-    scratch.resize(raw.len(), 0);
-    let (even, odd) = scratch.split_at_mut(half);
-    for (i, pair) in raw.chunks(2).enumerate() {
-        even[i] = pair[0];
-        if let Some(b) = pair.get(1) {
-            odd[i] = *b;
-        }
+    scratch.resize(2 * n, 0);
+    let (split, diff) = scratch.split_at_mut(n);
+    let (even, odd) = split.split_at_mut(half);
+    let pairs = raw.chunks_exact(2);
+    if let [last] = pairs.remainder() {
+        even[half - 1] = *last;
     }
-    let mut previous = scratch.first().copied().unwrap_or(0);
-    for b in scratch.iter_mut().skip(1) {
-        let here = *b;
-        *b = here.wrapping_sub(previous).wrapping_add(128);
-        previous = here;
+    for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(pairs) {
+        *e = pair[0];
+        *o = pair[1];
     }
-    let zipped = miniz_oxide::deflate::compress_to_vec_zlib(scratch, EXR_ZIP_LEVEL);
-    if zipped.len() < raw.len() {
+    if let (Some(d0), Some(s0)) = (diff.first_mut(), split.first()) {
+        *d0 = *s0;
+    }
+    for (d, w) in diff.iter_mut().skip(1).zip(split.windows(2)) {
+        *d = w[1].wrapping_sub(w[0]).wrapping_add(128);
+    }
+    let zipped = miniz_oxide::deflate::compress_to_vec_zlib(diff, EXR_ZIP_LEVEL);
+    if zipped.len() < n {
         zipped
     } else {
         raw.to_vec()
