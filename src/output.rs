@@ -90,7 +90,7 @@ pub const PNG_COMPRESSION: image::codecs::png::CompressionType =
     image::codecs::png::CompressionType::Fast;
 /// The PNG row filter: adaptive (per row the filter with the smallest
 /// sum). A fixed `Up` filter saves about 0.02 s of `broadleaf-1m`'s
-/// writing for files about a sixth larger (`spec/performance.md`).
+/// writing for files about a sixth larger (`spec/decisions.md`).
 pub const PNG_FILTER: image::codecs::png::FilterType = image::codecs::png::FilterType::Adaptive;
 
 fn png(path: &Path, width: u32, height: u32, channels: u8, data: &[u8]) -> Result<(), Error> {
@@ -102,7 +102,7 @@ fn png(path: &Path, width: u32, height: u32, channels: u8, data: &[u8]) -> Resul
     use image::codecs::png::PngEncoder;
     use image::ImageEncoder;
     let file = fs::File::create(path).map_err(|e| io(path, e))?;
-    // PNG_COMPRESSION and PNG_FILTER: `spec/formats.md`, "Files".
+    // PNG_COMPRESSION and PNG_FILTER: `spec/decisions.md`, "OpenEXR beside PFM".
     PngEncoder::new_with_quality(std::io::BufWriter::new(file), PNG_COMPRESSION, PNG_FILTER)
         .write_image(data, width, height, color)
         .map_err(|e| io(path, e))
