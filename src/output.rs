@@ -25,8 +25,10 @@ pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> Error {
 /// `-1.0` (little-endian), rows **bottom to top** as the format requires.
 pub fn encode_pfm(width: u32, height: u32, channels: u8, data: &[f32]) -> Vec<u8> {
     let magic = if channels == 3 { "PF" } else { "Pf" };
-    let mut out = format!("{magic}\n{width} {height}\n-1.0\n").into_bytes();
+    let header = format!("{magic}\n{width} {height}\n-1.0\n");
     let row = width as usize * channels as usize;
+    let mut out = Vec::with_capacity(header.len() + 4 * row * height as usize);
+    out.extend_from_slice(header.as_bytes());
     for y in (0..height as usize).rev() {
         for v in &data[y * row..(y + 1) * row] {
             out.extend_from_slice(&v.to_le_bytes());
@@ -88,10 +90,11 @@ pub fn decode_pfm(bytes: &[u8]) -> Result<(u32, u32, u8, Vec<f32>), Error> {
 /// of their raw data, so the PNG's compression changes no digest.
 pub const PNG_COMPRESSION: image::codecs::png::CompressionType =
     image::codecs::png::CompressionType::Fast;
-/// The PNG row filter: adaptive (per row the filter with the smallest
-/// sum). A fixed `Up` filter saves about 0.02 s of `broadleaf-1m`'s
-/// writing for files about a sixth larger (`spec/decisions.md`).
-pub const PNG_FILTER: image::codecs::png::FilterType = image::codecs::png::FilterType::Adaptive;
+/// The PNG row filter: `Sub` (each byte less the one to its left) on every
+/// row. Against the adaptive choice per row (`image`'s default), it
+/// encodes a `broadleaf-1m` render's PNGs in about two thirds of the time
+/// for files 1.5 % larger (`spec/decisions.md`, "OpenEXR beside PFM").
+pub const PNG_FILTER: image::codecs::png::FilterType = image::codecs::png::FilterType::Sub;
 
 fn png(path: &Path, width: u32, height: u32, channels: u8, data: &[u8]) -> Result<(), Error> {
     let color = if channels == 1 {
