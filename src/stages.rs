@@ -164,9 +164,8 @@ pub fn digests(stages: &[Stage]) -> Vec<u64> {
             .unwrap_or(0);
         // Idle lanes hash stale bytes into values nobody keeps.
         for i in 0..common {
-            for k in 0..DIGEST_LANES {
-                h[k] ^= buf[k][i] as u64;
-                h[k] = h[k].wrapping_mul(FNV_PRIME);
+            for (hk, bk) in h.iter_mut().zip(&buf) {
+                *hk = (*hk ^ bk[i] as u64).wrapping_mul(FNV_PRIME);
             }
         }
         for (k, lane) in lanes.iter_mut().enumerate() {
