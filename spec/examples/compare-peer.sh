@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# sylva's §1 frame against the GL speed peer, in one session:
-# `sylva bench broadleaf-1m --runs RUNS`, then the peer (the same triangles,
-# matrices and textures through Mesa's llvmpipe, one thread) for RUNS frames;
-# prints both medians and their ratio. `spec/performance.md`, "The speed peer".
+# sylva's §1 frame against the GL speed peer, in one session: the peer (the
+# same triangles, matrices and textures through Mesa's llvmpipe, one
+# thread) for RUNS frames, then `sylva bench broadleaf-1m --runs RUNS`;
+# prints both medians and their ratio (`spec/performance.md`, "Writing a
+# render's files").
 #
 #   spec/examples/compare-peer.sh PEER_PYTHON PEER_SCRIPT [RUNS]
 #
@@ -14,7 +15,7 @@
 set -euo pipefail
 
 if [ $# -lt 2 ] || [ $# -gt 3 ]; then
-    sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//' >&2
+    sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//' >&2
     exit 2
 fi
 python=$1
