@@ -275,9 +275,9 @@ fn exr_attributes(info: &RunInfo, digest: u64) -> Vec<(&'static str, String)> {
 /// The render's OpenEXR file: one part per float stage (stage order), the
 /// part named after the stage, its channels `<stage>.R`, `.G`, `.B` or
 /// `<stage>.Y` as 32-bit floats (the stage's bits), ZIP-compressed in
-/// blocks of 16 scan lines, top row first; `software` and the `sylva/…`
-/// attributes (version, commit when known, scene, settings, digest) in
-/// every part. `None` when no stage is float. The same render gives the
+/// blocks of 16 scan lines ([`EXR_ZIP_LEVEL`]), top row first; `software`
+/// and the `sylva/…` attributes (version, commit when known, scene,
+/// settings, digest) in every part. `None` when no stage is float. The same render gives the
 /// same bytes: each header's attributes are in name order
 /// ([`sort_exr_attributes`]).
 pub fn encode_exr(info: &RunInfo, stages: &[Stage]) -> Result<Option<Vec<u8>>, Error> {
@@ -307,7 +307,7 @@ fn encode_exr_with(
     use exr::block::writer::ChunksWriter;
     use exr::compression::Compression;
     use exr::meta::attribute::{
-        AttributeValue, ChannelDescription, ChannelList, IntegerBounds, LineOrder, SampleType, Text,
+        AttributeValue, ChannelDescription, IntegerBounds, LineOrder, SampleType, Text,
     };
     use exr::meta::header::{Header, ImageAttributes, LayerAttributes};
     use exr::meta::BlockDescription;
@@ -362,7 +362,6 @@ fn encode_exr_with(
                 BlockDescription::ScanLines,
                 LineOrder::Increasing,
             );
-        header.channels = ChannelList::new(header.channels.list);
         header.shared_attributes = shared.clone();
         header.own_attributes = attributes;
         headers.push(header);
