@@ -102,6 +102,15 @@ impl BuiltScene {
         }
     }
 
+    /// Texel boxes (§2's, the landscape's conifers and grass).
+    pub fn texel_boxes(&self) -> usize {
+        match self {
+            BuiltScene::Texels(t) => t.boxes.len(),
+            BuiltScene::Landscape(l) => l.texels.boxes.len(),
+            _ => 0,
+        }
+    }
+
     /// Texel boxes and texcells (the manifest's `texel_boxes`).
     pub fn media_boxes(&self) -> usize {
         match self {
@@ -308,6 +317,7 @@ fn render_built(
 ) -> Result<Render, Error> {
     scene.check_work(sampled)?;
     crate::work::check(&scene, settings, sampled, defaults)?;
+    sampled.check_light_cache_memory(scene.texel_boxes())?;
     progress(Progress::Built);
     let stages = scene.stages_in(sampled, frame, progress)?;
     let stages = resolve_supersample(

@@ -859,6 +859,30 @@ impl Settings {
         Ok(())
     }
 
+    /// The light cache's memory at most, in MiB, for `boxes` texel boxes:
+    /// `N³` f32 values each (`light-cache` = N; allocated as boxes are
+    /// used, so this is the bound, not what every render takes).
+    pub fn light_cache_mib(&self, boxes: usize) -> f64 {
+        let n = self.light_cache as f64;
+        boxes as f64 * n * n * n * 4.0 / (1024.0 * 1024.0)
+    }
+
+    /// Refuse a light cache whose memory, with the rest of the estimate
+    /// ([`Settings::memory_estimate_mib`]), is above `memory-limit-mib`,
+    /// once the scene is built and its texel boxes are known.
+    pub fn check_light_cache_memory(&self, boxes: usize) -> Result<(), Error> {
+        let cache = self.light_cache_mib(boxes);
+        let est = self.memory_estimate_mib() + cache;
+        if cache > 0.0 && est > self.memory_limit_mib as f64 {
+            return Err(Error::BadSetting {
+                key: String::from("light-cache"),
+                value: self.light_cache.to_string(),
+                reason: format!("the light cache may keep {cache:.0} MiB for {boxes} texel boxes, about {est:.0} MiB with the rest, over `memory-limit-mib` {}; lower `light-cache` or raise the limit", self.memory_limit_mib),
+            });
+        }
+        Ok(())
+    }
+
     /// The pose of `tree` at this frame's `time` in its wind
     /// ([`crate::weber_penn::pose`]); `None` in a calm.
     pub fn pose(&self, tree: &crate::weber_penn::Tree) -> Option<crate::weber_penn::Pose> {

@@ -290,3 +290,29 @@ fn polygons_still_block_the_sun_per_sample_under_the_cache() {
         "literal beside the roof",
     );
 }
+
+/// The light cache's memory is bounded like the rest: `pine`'s 493 boxes at
+/// `light-cache=32` may keep 493 · 32³ · 4 B = 61.6 MiB (by hand), which
+/// with the rest of the estimate is over a limit the render without the
+/// cache is under.
+#[test]
+fn a_light_cache_over_the_memory_limit_is_refused_naming_it() {
+    let mut s = sylva::scenes::default_settings("pine").unwrap();
+    assert!((s.light_cache_mib(493) - 0.0).abs() < 1e-12);
+    s.apply("light-cache", "32").unwrap();
+    let want = 493.0 * 32768.0 * 4.0 / 1048576.0;
+    assert!((s.light_cache_mib(493) - want).abs() < 1e-9);
+    let base = s.memory_estimate_mib();
+    s.apply(
+        "memory-limit-mib",
+        &format!("{}", (base + want / 2.0).ceil() as u64),
+    )
+    .unwrap();
+    let e = s.check_light_cache_memory(493).unwrap_err().to_string();
+    assert!(
+        e.contains("light-cache") && e.contains("62 MiB") && e.contains("493 texel boxes"),
+        "{e}"
+    );
+    s.apply("light-cache", "4").unwrap();
+    assert!(s.check_light_cache_memory(493).is_ok());
+}
