@@ -146,7 +146,7 @@ impl Ctx<'_> {
     }
 
     /// The light fraction `I/I0` of a shaded sample of box `b` at `p`: the
-    /// literal E7 ([`Ctx::light_fraction`]) with `light-cache=0`; with the
+    /// literal E7 (`Ctx::light_fraction`) with `light-cache=0`; with the
     /// cache, 0 where a polygon blocks the sun (tested per sample, A10), else
     /// the cached transmittance ([`Ctx::texel_transmittance`]).
     pub fn sample_light(&self, p: Vec3, b: usize) -> f32 {
