@@ -104,21 +104,12 @@ impl BuiltScene {
 
     /// Texel boxes (§2's, the landscape's conifers and grass).
     pub fn texel_boxes(&self) -> usize {
-        match self {
-            BuiltScene::Texels(t) => t.boxes.len(),
-            BuiltScene::Landscape(l) => l.texels.boxes.len(),
-            _ => 0,
-        }
+        self.texels().map_or(0, |t| t.boxes.len())
     }
 
     /// Texel boxes and texcells (the manifest's `texel_boxes`).
     pub fn media_boxes(&self) -> usize {
-        match self {
-            BuiltScene::Polygons(_) | BuiltScene::FittedPolygons(..) => 0,
-            BuiltScene::Texels(t) => t.boxes.len(),
-            BuiltScene::Volumes(v) => v.cells.len(),
-            BuiltScene::Landscape(l) => l.texels.boxes.len() + l.volumes.cells.len(),
-        }
+        self.texel_boxes() + self.volumes().map_or(0, |v| v.cells.len())
     }
 
     /// Render every stage of its technique at `settings`' size (no

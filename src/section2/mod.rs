@@ -200,46 +200,63 @@ pub struct Ctx<'a> {
 #[derive(Default)]
 struct Scratch {
     /// Per box, the last ray that found it.
-    stamp: Vec<u32>,
-    /// The current ray's number.
-    ray: u32,
+    box_stamps: Stamps,
     /// The boxes found, each once.
     found: Vec<usize>,
     /// The boxes crossed, with their intervals.
     boxes: Vec<(usize, f32, f32)>,
     /// Per triangle, the last eye ray that tested it (a triangle in several
     /// leaves is tested once: its answer is the same).
-    tri_stamp: Vec<u32>,
-    /// The current eye ray's number for `tri_stamp`.
-    tri_ray: u32,
+    tri_stamps: Stamps,
+}
+
+/// Per primitive, the number of the last ray that met it, so a primitive
+/// found in several BSP leaves is handled once per ray.
+#[derive(Default)]
+struct Stamps {
+    stamp: Vec<u32>,
+    ray: u32,
+}
+
+impl Stamps {
+    /// Start a new ray over `n` primitives: the stamps and the ray's number
+    /// (the stamps are cleared when `n` changes or the numbers run out).
+    fn next_ray(&mut self, n: usize) -> (&mut [u32], u32) {
+        if self.stamp.len() != n || self.ray == u32::MAX {
+            self.stamp.clear();
+            self.stamp.resize(n, 0);
+            self.ray = 0;
+        }
+        self.ray += 1;
+        (&mut self.stamp, self.ray)
+    }
 }
 
 impl<'a> Ctx<'a> {
+    /// `f` with the buffers kept between rays, or fresh ones where they are
+    /// in use (a ray traced while another holds them).
+    fn with_scratch<R>(&self, f: impl FnOnce(&mut Scratch) -> R) -> R {
+        match self.scratch.try_borrow_mut() {
+            Ok(mut kept) => f(&mut kept),
+            Err(_) => f(&mut Scratch::default()),
+        }
+    }
+
     /// Nearest opaque triangle along a ray, smallest `(t, index)`.
     fn nearest_triangle(&self, o: Vec3, d: Vec3) -> Option<Hit> {
         let m = &self.scene.polygons.mesh;
-        let mut fresh = Scratch::default();
-        let mut kept = self.scratch.try_borrow_mut();
-        let sc = match &mut kept {
-            Ok(k) => &mut **k,
-            Err(_) => &mut fresh,
-        };
-        if sc.tri_stamp.len() != m.triangles.len() || sc.tri_ray == u32::MAX {
-            sc.tri_stamp.clear();
-            sc.tri_stamp.resize(m.triangles.len(), 0);
-            sc.tri_ray = 0;
-        }
-        sc.tri_ray += 1;
-        let (stamp, ray) = (&mut sc.tri_stamp, sc.tri_ray);
-        self.accel.triangles().nearest(o, d, &mut |p| {
-            // Tested already on this ray: its hit was considered then.
-            if stamp[p] == ray {
-                return None;
-            }
-            stamp[p] = ray;
-            let t = &m.triangles[p];
-            let pos = |k: usize| m.positions[t.v[k] as usize];
-            ray_triangle(o, d, pos(0), pos(1), pos(2))
+        self.with_scratch(|sc| {
+            let (stamp, ray) = sc.tri_stamps.next_ray(m.triangles.len());
+            self.accel.triangles().nearest(o, d, &mut |p| {
+                // Tested already on this ray: its hit was considered then.
+                if stamp[p] == ray {
+                    return None;
+                }
+                stamp[p] = ray;
+                let t = &m.triangles[p];
+                let pos = |k: usize| m.positions[t.v[k] as usize];
+                ray_triangle(o, d, pos(0), pos(1), pos(2))
+            })
         })
     }
 
@@ -274,34 +291,32 @@ impl<'a> Ctx<'a> {
     /// Texel boxes whose bounds the segment `[0, tmax]` crosses, by index,
     /// with their `[t0, t1]`.
     fn boxes_on(&self, o: Vec3, d: Vec3, tmax: f32) -> Vec<(usize, f32, f32)> {
-        let mut fresh = Scratch::default();
-        let mut kept = self.scratch.try_borrow_mut();
-        let sc = match &mut kept {
-            Ok(k) => &mut **k,
-            Err(_) => &mut fresh,
-        };
-        self.boxes_into(o, d, tmax, sc);
-        sc.boxes.clone()
+        self.with_scratch(|sc| {
+            self.boxes_into(o, d, tmax, sc);
+            sc.boxes.clone()
+        })
+    }
+
+    /// Box `b` with the interval `[t0, t1]` of the segment `o + t·d`,
+    /// `t ∈ [0, tmax]`, within its bounds, if it crosses them (`inv_d` is
+    /// `1/d`).
+    fn crossing(&self, b: usize, o: Vec3, inv_d: Vec3, tmax: f32) -> Option<(usize, f32, f32)> {
+        self.accel.box_aabb[b]
+            .clip_ray(o, inv_d, 0.0, tmax)
+            .map(|(t0, t1)| (b, t0, t1))
     }
 
     /// [`Ctx::boxes_on`] into `sc.boxes`: a box found in several leaves is
     /// kept once (by its stamp), the boxes are sorted by index.
     fn boxes_into(&self, o: Vec3, d: Vec3, tmax: f32, sc: &mut Scratch) {
         let inv_d = Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z);
-        let n = self.accel.box_aabb.len();
-        if sc.stamp.len() != n || sc.ray == u32::MAX {
-            sc.stamp.clear();
-            sc.stamp.resize(n, 0);
-            sc.ray = 0;
-        }
-        sc.ray += 1;
-        let ray = sc.ray;
         let Scratch {
-            stamp,
+            box_stamps,
             found,
             boxes,
             ..
         } = sc;
+        let (stamp, ray) = box_stamps.next_ray(self.accel.box_aabb.len());
         found.clear();
         boxes.clear();
         self.accel.boxes().each(o, d, tmax, &mut |b| {
@@ -312,11 +327,11 @@ impl<'a> Ctx<'a> {
             false
         });
         found.sort_unstable();
-        boxes.extend(found.iter().filter_map(|&b| {
-            self.accel.box_aabb[b]
-                .clip_ray(o, inv_d, 0.0, tmax)
-                .map(|(t0, t1)| (b, t0, t1))
-        }));
+        boxes.extend(
+            found
+                .iter()
+                .filter_map(|&b| self.crossing(b, o, inv_d, tmax)),
+        );
     }
 
     /// The samples of box `b` on the ray `o + t·d` (from `start`, step `ds`)
@@ -349,42 +364,35 @@ impl<'a> Ctx<'a> {
     pub fn light_optical_depth(&self, p: Vec3, own: Option<usize>) -> f32 {
         let l = self.to_light;
         let mut sum = 0.0;
-        // Buffers kept between rays (fresh ones if in use).
-        let mut fresh = Scratch::default();
-        let mut kept = self.scratch.try_borrow_mut();
-        let sc = match &mut kept {
-            Ok(k) => &mut **k,
-            Err(_) => &mut fresh,
-        };
-        // The boxes crossed, in index order: from the light grid, or the BSP.
-        match self.accel.box_light.as_ref().and_then(|g| g.candidates(p)) {
-            Some(c) => {
-                let inv_l = Vec3::new(1.0 / l.x, 1.0 / l.y, 1.0 / l.z);
-                sc.boxes.clear();
-                sc.boxes.extend(c.iter().filter_map(|&b| {
-                    let b = b as usize;
-                    self.accel.box_aabb[b]
-                        .clip_ray(p, inv_l, 0.0, f32::INFINITY)
-                        .map(|(t0, t1)| (b, t0, t1))
-                }));
-            }
-            None => self.boxes_into(p, l, f32::INFINITY, sc),
-        }
-        for &(b, t0, t1) in sc.boxes.iter() {
-            let ds = self.ms.shadow_step * self.accel.box_edge[b];
-            let start = if Some(b) == own { 0.0 } else { t0 };
-            let (mut k, k_end) = self.k_range(b, p, l, start, t1, ds);
-            while k < k_end {
-                let t = start + (k as f32 + 0.5) * ds;
-                if t >= t1 {
-                    break;
+        self.with_scratch(|sc| {
+            // The boxes crossed, in index order: from the light grid, or the BSP.
+            match self.accel.box_light.as_ref().and_then(|g| g.candidates(p)) {
+                Some(c) => {
+                    let inv_l = Vec3::new(1.0 / l.x, 1.0 / l.y, 1.0 / l.z);
+                    sc.boxes.clear();
+                    sc.boxes.extend(
+                        c.iter()
+                            .filter_map(|&b| self.crossing(b as usize, p, inv_l, f32::INFINITY)),
+                    );
                 }
-                if let Some((v, _)) = self.sample(b, p + l * t) {
-                    sum += v.rho * ds;
-                }
-                k += 1;
+                None => self.boxes_into(p, l, f32::INFINITY, sc),
             }
-        }
+            for &(b, t0, t1) in sc.boxes.iter() {
+                let ds = self.ms.shadow_step * self.accel.box_edge[b];
+                let start = if Some(b) == own { 0.0 } else { t0 };
+                let (mut k, k_end) = self.k_range(b, p, l, start, t1, ds);
+                while k < k_end {
+                    let t = start + (k as f32 + 0.5) * ds;
+                    if t >= t1 {
+                        break;
+                    }
+                    if let Some((v, _)) = self.sample(b, p + l * t) {
+                        sum += v.rho * ds;
+                    }
+                    k += 1;
+                }
+            }
+        });
         self.ms.gamma * sum
     }
 

@@ -100,6 +100,42 @@ pub fn jacobian_is_constant(c: &[Vec3; 8]) -> bool {
     })
 }
 
+/// Newton's method of A12 from `(½, ½, ½)`: `at(step, q)` gives, at the
+/// iterate `q`, the residual `f = world(q) − p`, the Jacobian's columns
+/// `a, b, c`, `b × c` and the determinant `a · (b × c)`. Cramer's rule
+/// solves `J·δ = −f`; at most [`NEWTON_MAX_ITERATIONS`] steps, stopping
+/// when every component of a step is below [`NEWTON_TOLERANCE`]. `None`
+/// where the determinant is not positive, an iterate is not finite, Newton
+/// does not converge or the point is outside `[0, 1]^3`.
+#[inline(always)]
+fn newton(mut at: impl FnMut(u32, Vec3) -> (Vec3, [Vec3; 3], Vec3, f32)) -> Option<Vec3> {
+    let mut q = Vec3::splat(0.5);
+    for step in 0..NEWTON_MAX_ITERATIONS {
+        let (f, [a, b, c], bc, det) = at(step, q);
+        if !(det > 0.0) {
+            return None;
+        }
+        // Cramer's rule for J·δ = −f.
+        let rhs = -f;
+        let delta = Vec3::new(
+            rhs.dot(bc) / det,
+            a.dot(rhs.cross(c)) / det,
+            a.dot(b.cross(rhs)) / det,
+        );
+        q += delta;
+        if !q.is_finite() {
+            return None;
+        }
+        if delta.abs().max_element() < NEWTON_TOLERANCE {
+            let inside = (0.0..=1.0).contains(&q.x)
+                && (0.0..=1.0).contains(&q.y)
+                && (0.0..=1.0).contains(&q.z);
+            return if inside { Some(q) } else { None };
+        }
+    }
+    None
+}
+
 /// A texel placed in the world: the reference box deformed onto 8 corners.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TexelBox {
@@ -153,33 +189,11 @@ impl TexelBox {
     /// flat box there), when Newton does not converge, or when the point is
     /// outside `[0, 1]^3`.
     pub fn texel_from_world(&self, p: Vec3) -> Option<Vec3> {
-        let mut q = Vec3::splat(0.5);
-        for _ in 0..NEWTON_MAX_ITERATIONS {
-            let f = self.world_from_texel(q) - p;
-            let [a, b, c] = self.jacobian(q);
-            let det = a.dot(b.cross(c));
-            if !(det > 0.0) {
-                return None;
-            }
-            // Cramer's rule for J·δ = −f.
-            let rhs = -f;
-            let delta = Vec3::new(
-                rhs.dot(b.cross(c)) / det,
-                a.dot(rhs.cross(c)) / det,
-                a.dot(b.cross(rhs)) / det,
-            );
-            q += delta;
-            if !q.is_finite() {
-                return None;
-            }
-            if delta.abs().max_element() < NEWTON_TOLERANCE {
-                let inside = (0.0..=1.0).contains(&q.x)
-                    && (0.0..=1.0).contains(&q.y)
-                    && (0.0..=1.0).contains(&q.z);
-                return if inside { Some(q) } else { None };
-            }
-        }
-        None
+        newton(|_, q| {
+            let j = self.jacobian(q);
+            let bc = j[1].cross(j[2]);
+            (self.world_from_texel(q) - p, j, bc, j[0].dot(bc))
+        })
     }
 
     /// What [`TexelBox::texel_from_world_with`] reuses from ray to ray:
@@ -202,9 +216,8 @@ impl TexelBox {
     /// Jacobian) taken from `s`: the same arithmetic on the same operands,
     /// so the same bits (tested).
     pub fn texel_from_world_with(&self, s: &NewtonStart, p: Vec3) -> Option<Vec3> {
-        let mut q = Vec3::splat(0.5);
-        for step in 0..NEWTON_MAX_ITERATIONS {
-            let (f, [a, b, c], bc, det) = if step == 0 {
+        newton(|step, q| {
+            if step == 0 {
                 (s.world - p, s.j, s.bc, s.det)
             } else if s.constant_j {
                 (self.world_from_texel(q) - p, s.j, s.bc, s.det)
@@ -212,28 +225,8 @@ impl TexelBox {
                 let j = self.jacobian(q);
                 let bc = j[1].cross(j[2]);
                 (self.world_from_texel(q) - p, j, bc, j[0].dot(bc))
-            };
-            if !(det > 0.0) {
-                return None;
             }
-            let rhs = -f;
-            let delta = Vec3::new(
-                rhs.dot(bc) / det,
-                a.dot(rhs.cross(c)) / det,
-                a.dot(b.cross(rhs)) / det,
-            );
-            q += delta;
-            if !q.is_finite() {
-                return None;
-            }
-            if delta.abs().max_element() < NEWTON_TOLERANCE {
-                let inside = (0.0..=1.0).contains(&q.x)
-                    && (0.0..=1.0).contains(&q.y)
-                    && (0.0..=1.0).contains(&q.z);
-                return if inside { Some(q) } else { None };
-            }
-        }
-        None
+        })
     }
 
     /// The box's axis-aligned bounds.
