@@ -447,6 +447,28 @@ fn fan<const N: usize>(
     if px0 > px1 || py0 > py1 {
         return;
     }
+    if len == 3 {
+        // A triangle: its shoelace sum is its edge function, and its
+        // bounding box is the one just found.
+        let area = edge_function(
+            win[0].p.fx,
+            win[0].p.fy,
+            win[1].p.fx,
+            win[1].p.fy,
+            win[2].p.fx,
+            win[2].p.fy,
+        );
+        let (a, b, c) = if area < 0 {
+            (&win[0], &win[2], &win[1])
+        } else {
+            (&win[0], &win[1], &win[2])
+        };
+        if area != 0 {
+            let span = ((px0, px1), (py0, py1));
+            scan_triangle(a, b, c, area.abs(), area > 0, span, emit);
+        }
+        return;
+    }
     let mut area2: i64 = 0;
     for i in 0..len {
         let a = &win[i].p;
@@ -492,7 +514,6 @@ fn raster_triangle<const N: usize>(
     if area == 0 {
         return;
     }
-    let s = SUBPIXEL_SCALE;
     let min_x = a.p.fx.min(b.p.fx).min(c.p.fx);
     let max_x = a.p.fx.max(b.p.fx).max(c.p.fx);
     let min_y = a.p.fy.min(b.p.fy).min(c.p.fy);
@@ -502,6 +523,24 @@ fn raster_triangle<const N: usize>(
     if px0 > px1 || py0 > py1 {
         return;
     }
+    scan_triangle(a, b, c, area, front_facing, ((px0, px1), (py0, py1)), emit);
+}
+
+/// The fragments of the counter-clockwise triangle `a, b, c` (twice its
+/// area `area` > 0) at the pixels `span = ((px0, px1), (py0, py1))` of its
+/// bounding box within the scissor.
+#[inline(always)]
+fn scan_triangle<const N: usize>(
+    a: &WinVertex<N>,
+    b: &WinVertex<N>,
+    c: &WinVertex<N>,
+    area: i64,
+    front_facing: bool,
+    span: ((i64, i64), (i64, i64)),
+    emit: &mut impl FnMut(&LazyFragment<N>),
+) {
+    let ((px0, px1), (py0, py1)) = span;
+    let s = SUBPIXEL_SCALE;
     // A sample is inside when every edge function is > 0, or = 0 on an
     // owned edge: E + bias ≥ 0 with bias 0 (owned) or −1, for all three
     // at once by the sign of their OR.

@@ -303,16 +303,28 @@ impl SkipGrid {
             r0[a] = if x0 >= 0.0 { x0 as u32 } else { 0 };
             r1[a] = (x1 as u32).min(self.res[a] - 1);
         }
-        for z in r0[2]..=r1[2] {
-            for y in r0[1]..=r1[1] {
-                let row = (z * self.res[1] + y) * self.res[0];
-                for x in r0[0]..=r1[0] {
-                    let bit = (row + x) as usize;
-                    if self.bits[bit / 64] & (1 << (bit % 64)) != 0 {
+        let marked = |x: u32, y: u32, z: u32| {
+            let bit = ((z * self.res[1] + y) * self.res[0] + x) as usize;
+            self.bits[bit / 64] & (1 << (bit % 64)) != 0
+        };
+        // Mostly the padded interval lies in one cell on every axis.
+        if r0 == r1 {
+            return marked(r0[0], r0[1], r0[2]);
+        }
+        let mut z = r0[2];
+        while z <= r1[2] {
+            let mut y = r0[1];
+            while y <= r1[1] {
+                let mut x = r0[0];
+                while x <= r1[0] {
+                    if marked(x, y, z) {
                         return true;
                     }
+                    x += 1;
                 }
+                y += 1;
             }
+            z += 1;
         }
         false
     }
