@@ -447,40 +447,46 @@ fn fan<const N: usize>(
     if px0 > px1 || py0 > py1 {
         return;
     }
-    if len == 3 {
-        // A triangle: its shoelace sum is its edge function, and its
-        // bounding box is the one just found.
-        let area = edge_function(
-            win[0].p.fx,
-            win[0].p.fy,
-            win[1].p.fx,
-            win[1].p.fy,
-            win[2].p.fx,
-            win[2].p.fy,
-        );
-        let (a, b, c) = if area < 0 {
-            (&win[0], &win[2], &win[1])
-        } else {
-            (&win[0], &win[1], &win[2])
-        };
-        if area != 0 {
-            let span = ((px0, px1), (py0, py1));
-            scan_triangle(a, b, c, area.abs(), area > 0, span, emit);
-        }
-        return;
-    }
+    // A triangle's shoelace sum is its edge function (found below); a
+    // clipped polygon's is summed here.
     let mut area2: i64 = 0;
-    for i in 0..len {
-        let a = &win[i].p;
-        let b = &win[if i + 1 == len { 0 } else { i + 1 }].p;
-        area2 += a.fx * b.fy - b.fx * a.fy;
+    if len > 3 {
+        for i in 0..len {
+            let a = &win[i].p;
+            let b = &win[if i + 1 == len { 0 } else { i + 1 }].p;
+            area2 += a.fx * b.fy - b.fx * a.fy;
+        }
+        if area2 == 0 {
+            return;
+        }
     }
-    if area2 == 0 {
-        return;
-    }
-    let front_facing = area2 > 0;
     for i in 1..len - 1 {
-        raster_triangle(&win[0], &win[i], &win[i + 1], front_facing, scissor, emit);
+        let (v0, v1, v2) = (&win[0], &win[i], &win[i + 1]);
+        // Orient counter-clockwise so that "inside" is E ≥ 0 on all edges.
+        let area = edge_function(v0.p.fx, v0.p.fy, v1.p.fx, v1.p.fy, v2.p.fx, v2.p.fy);
+        if area == 0 {
+            continue;
+        }
+        let front_facing = if len == 3 { area > 0 } else { area2 > 0 };
+        let (a, b, c) = if area < 0 { (v0, v2, v1) } else { (v0, v1, v2) };
+        // A triangle's bounding box is the polygon's, found above.
+        let span = if len == 3 {
+            ((px0, px1), (py0, py1))
+        } else {
+            let min_x = a.p.fx.min(b.p.fx).min(c.p.fx);
+            let max_x = a.p.fx.max(b.p.fx).max(c.p.fx);
+            let min_y = a.p.fy.min(b.p.fy).min(c.p.fy);
+            let max_y = a.p.fy.max(b.p.fy).max(c.p.fy);
+            (
+                pixel_span(min_x, max_x, scissor.x0, scissor.x1),
+                pixel_span(min_y, max_y, scissor.y0, scissor.y1),
+            )
+        };
+        let ((qx0, qx1), (qy0, qy1)) = span;
+        if qx0 > qx1 || qy0 > qy1 {
+            continue;
+        }
+        scan_triangle(a, b, c, area.abs(), front_facing, span, emit);
     }
 }
 
@@ -493,37 +499,6 @@ fn pixel_span(min: i64, max: i64, lo: u32, hi: u32) -> (i64, i64) {
         ((min - s / 2).div_euclid(s)).max(lo as i64),
         ((max - s / 2).div_euclid(s)).min(hi as i64 - 1),
     )
-}
-
-fn raster_triangle<const N: usize>(
-    v0: &WinVertex<N>,
-    v1: &WinVertex<N>,
-    v2: &WinVertex<N>,
-    front_facing: bool,
-    scissor: Scissor,
-    emit: &mut impl FnMut(&LazyFragment<N>),
-) {
-    // Orient counter-clockwise so that "inside" is E ≥ 0 on all edges.
-    let mut area = edge_function(v0.p.fx, v0.p.fy, v1.p.fx, v1.p.fy, v2.p.fx, v2.p.fy);
-    let (a, b, c) = if area < 0 {
-        area = -area;
-        (v0, v2, v1)
-    } else {
-        (v0, v1, v2)
-    };
-    if area == 0 {
-        return;
-    }
-    let min_x = a.p.fx.min(b.p.fx).min(c.p.fx);
-    let max_x = a.p.fx.max(b.p.fx).max(c.p.fx);
-    let min_y = a.p.fy.min(b.p.fy).min(c.p.fy);
-    let max_y = a.p.fy.max(b.p.fy).max(c.p.fy);
-    let (px0, px1) = pixel_span(min_x, max_x, scissor.x0, scissor.x1);
-    let (py0, py1) = pixel_span(min_y, max_y, scissor.y0, scissor.y1);
-    if px0 > px1 || py0 > py1 {
-        return;
-    }
-    scan_triangle(a, b, c, area, front_facing, ((px0, px1), (py0, py1)), emit);
 }
 
 /// The fragments of the counter-clockwise triangle `a, b, c` (twice its

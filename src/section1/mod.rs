@@ -161,12 +161,21 @@ pub fn light_clip_from_world(scene: &Scene) -> Mat4 {
     let axes = light_axes(scene.light.to_light);
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
-    // Bounds of the vertices that triangles use, in triangle order.
+    // Bounds of the vertices that triangles use, each vertex once, in
+    // index order (a minimum and a maximum of the same values in any
+    // order; only the sign of a zero bound could differ, and the padding
+    // below gives the same transform for either).
+    let positions = &scene.mesh.positions;
+    let mut used = alloc::vec![0u64; positions.len().div_ceil(64)];
     for tri in &scene.mesh.triangles {
         for &v in &tri.v {
-            let p = scene.mesh.positions[v as usize];
+            used[v as usize / 64] |= 1 << (v % 64);
+        }
+    }
+    for (v, p) in positions.iter().enumerate() {
+        if used[v / 64] & (1 << (v % 64)) != 0 {
             for k in 0..3 {
-                let c = axes[k].dot(p);
+                let c = axes[k].dot(*p);
                 lo[k] = lo[k].min(c);
                 hi[k] = hi[k].max(c);
             }

@@ -348,14 +348,19 @@ impl<'a> Ctx<'a> {
     /// caller treats an empty voxel and an outside point alike (nothing is
     /// added; `ρ·Δs = +0` leaves a sum unchanged).
     fn sample(&self, b: usize, p: Vec3) -> Option<(&Voxel, [u32; 3])> {
-        if let Some(g) = &self.accel.skip[b] {
-            if !g.possible(p) {
-                return None;
-            }
-        }
+        self.sampler(b).sample(p)
+    }
+
+    /// What [`Ctx::sample`] reads of box `b`, looked up once for its samples.
+    #[inline(always)]
+    fn sampler(&self, b: usize) -> BoxSampler<'_> {
         let bx = &self.scene.boxes[b];
-        let q = bx.texel_from_world_with(&self.accel.newton[b], p)?;
-        Some(self.scene.grids[bx.grid].voxel_at(q))
+        BoxSampler {
+            skip: self.accel.skip[b].as_ref(),
+            bx,
+            start: &self.accel.newton[b],
+            grid: &self.scene.grids[bx.grid],
+        }
     }
 
     /// Optical depth `γ Σ ρ Δs_l` along the light ray from `p` (A10): through
@@ -381,12 +386,13 @@ impl<'a> Ctx<'a> {
                 let ds = self.ms.shadow_step * self.accel.box_edge[b];
                 let start = if Some(b) == own { 0.0 } else { t0 };
                 let (mut k, k_end) = self.k_range(b, p, l, start, t1, ds);
+                let sampler = self.sampler(b);
                 while k < k_end {
                     let t = start + (k as f32 + 0.5) * ds;
                     if t >= t1 {
                         break;
                     }
-                    if let Some((v, _)) = self.sample(b, p + l * t) {
+                    if let Some((v, _)) = sampler.sample(p + l * t) {
                         sum += v.rho * ds;
                     }
                     k += 1;
@@ -403,6 +409,30 @@ impl<'a> Ctx<'a> {
             return 0.0;
         }
         math::exp(-self.light_optical_depth(p, own))
+    }
+}
+
+/// One box's skip test, placement, Newton start and grid: [`Ctx::sample`]
+/// for the samples of one box.
+#[derive(Clone, Copy)]
+struct BoxSampler<'a> {
+    skip: Option<&'a SkipGrid>,
+    bx: &'a TexelBox,
+    start: &'a NewtonStart,
+    grid: &'a TexelGrid,
+}
+
+impl<'a> BoxSampler<'a> {
+    /// [`Ctx::sample`] in this box.
+    #[inline(always)]
+    fn sample(&self, p: Vec3) -> Option<(&'a Voxel, [u32; 3])> {
+        if let Some(g) = self.skip {
+            if !g.possible(p) {
+                return None;
+            }
+        }
+        let q = self.bx.texel_from_world_with(self.start, p)?;
+        Some(self.grid.voxel_at(q))
     }
 }
 
