@@ -30,6 +30,11 @@ pub const LIGHT_GRID_PAD: f32 = 1e-4;
 pub const LIGHT_GRID_REACH: f32 = 4.0;
 /// Cells of a light grid at most.
 pub const LIGHT_GRID_MAX_CELLS: usize = 1 << 20;
+/// A light grid cell's side as a fraction of the median footprint side
+/// (before the doubling that keeps the cells under
+/// [`LIGHT_GRID_MAX_CELLS`]): a shadow ray tests every primitive listed in
+/// its cell, so smaller cells list fewer that it misses.
+pub const LIGHT_GRID_CELL_FRACTION: f32 = 0.25;
 
 /// A light grid over some primitives for one direction.
 #[derive(Clone, Debug)]
@@ -104,15 +109,16 @@ impl LightGrid {
             lo = [lo[0].min(r[0]), lo[1].min(r[1])];
             hi = [hi[0].max(r[2]), hi[1].max(r[3])];
         }
-        // Cell side: the median footprint side (sorted by value), so a
-        // primitive covers a few cells; at most LIGHT_GRID_MAX_CELLS cells.
+        // Cell side: LIGHT_GRID_CELL_FRACTION of the median footprint side
+        // (sorted by value), so a primitive covers a few cells; at most
+        // LIGHT_GRID_MAX_CELLS cells.
         let mut sides: Vec<f32> = rects
             .iter()
             .map(|r| (r[2] - r[0]).max(r[3] - r[1]))
             .collect();
         sides.sort_by(f32::total_cmp);
         let ext = [hi[0] - lo[0], hi[1] - lo[1]];
-        let mut h = sides[sides.len() / 2];
+        let mut h = sides[sides.len() / 2] * LIGHT_GRID_CELL_FRACTION;
         let count = |h: f32| {
             let c = |e: f32| ((e / h) as u64).clamp(1, 1 << 20);
             [c(ext[0]), c(ext[1])]
