@@ -288,7 +288,7 @@ impl SkipGrid {
 
     /// Whether Newton could place `p` in a voxel of non-zero density; `false`
     /// only where it certainly cannot (outside the box, or empty voxels).
-    #[inline]
+    #[inline(always)]
     pub fn possible(&self, p: Vec3) -> bool {
         let mut r0 = [0u32; 3];
         let mut r1 = [0u32; 3];
