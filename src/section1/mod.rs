@@ -383,11 +383,14 @@ impl Workspace {
         self.projected_for = None;
     }
 
-    /// The IDcolor of every triangle (A1), in the kept table.
+    /// The IDcolor of every triangle (A1), in the kept table. Entry `i`
+    /// depends on `i` alone, so a table kept from an earlier pass is cut
+    /// to length or extended, not rebuilt.
     fn idcolors(&mut self, scene: &Scene) -> Result<Vec<[u8; 3]>, Error> {
         let mut colors = core::mem::take(&mut self.colors);
-        colors.clear();
-        for ti in 0..scene.mesh.triangles.len() {
+        let n = scene.mesh.triangles.len();
+        colors.truncate(n);
+        for ti in colors.len()..n {
             colors.push(idcolor_from_index(ti)?);
         }
         Ok(colors)

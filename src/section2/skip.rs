@@ -102,6 +102,22 @@ fn condition_bound(c: &[Vec3; 8]) -> Option<(f32, [Vec3; 3])> {
     (kappa <= SKIP_MAX_CONDITION).then_some((kappa, cols))
 }
 
+/// Set the bits `first..=last` of `bits` (a word at a time).
+fn set_bits(bits: &mut [u64], first: usize, last: usize) {
+    let mut i = first;
+    while i <= last {
+        let (word, bit) = (i / 64, i % 64);
+        let n = (last - i + 1).min(64 - bit);
+        let mask = if n == 64 {
+            u64::MAX
+        } else {
+            ((1u64 << n) - 1) << bit
+        };
+        bits[word] |= mask;
+        i += n;
+    }
+}
+
 /// Factor on the f32 estimates of [`condition_bound`] for their own rounding.
 const SKIP_ROUNDING_SLACK: f32 = 1.01;
 
@@ -208,10 +224,8 @@ impl SkipGrid {
                     }
                     for z in r0[2]..=r1[2] {
                         for y in r0[1]..=r1[1] {
-                            for x in r0[0]..=r1[0] {
-                                let bit = ((z * g.res[1] + y) * g.res[0] + x) as usize;
-                                g.bits[bit / 64] |= 1 << (bit % 64);
-                            }
+                            let row = ((z * g.res[1] + y) * g.res[0]) as usize;
+                            set_bits(&mut g.bits, row + r0[0] as usize, row + r1[0] as usize);
                         }
                     }
                 }
@@ -327,5 +341,27 @@ impl SkipGrid {
             z += 1;
         }
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::set_bits;
+
+    /// A word at a time sets exactly the bits one at a time sets, for runs
+    /// that start, end and cross word boundaries anywhere.
+    #[test]
+    fn set_bits_sets_each_bit_of_the_run_and_no_other() {
+        for first in 0..200 {
+            for last in first..(first + 140).min(256) {
+                let mut words = [0u64; 4];
+                set_bits(&mut words, first, last);
+                let mut one = [0u64; 4];
+                for i in first..=last {
+                    one[i / 64] |= 1 << (i % 64);
+                }
+                assert_eq!(words, one, "{first}..={last}");
+            }
+        }
     }
 }
