@@ -960,3 +960,23 @@ fn lit_passes_from_the_sc_buffer_equal_drawing_every_triangle_again() {
         .count();
     assert!(ground > 3000, "ground pixels {ground}");
 }
+
+/// The vertex projection tests only `w` for finiteness before the clip
+/// volume: with a finite `w`, an infinite or NaN `x`, `y` or `z` always
+/// fails a clip plane (`w ± x ≥ 0`), so a vertex the volume holds is finite.
+#[test]
+fn a_finite_w_and_any_non_finite_coordinate_is_outside_the_clip_volume() {
+    use glam::Vec4;
+    use sylva::gl::inside_clip_volume;
+    for w in [0.5f32, 1.0, 1e30, f32::MAX] {
+        assert!(inside_clip_volume(Vec4::new(0.0, 0.0, 0.0, w)));
+        for bad in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+            for axis in 0..3 {
+                let mut v = [0.0f32; 3];
+                v[axis] = bad;
+                let p = Vec4::new(v[0], v[1], v[2], w);
+                assert!(!inside_clip_volume(p), "{p:?} inside");
+            }
+        }
+    }
+}

@@ -405,7 +405,9 @@ impl Workspace {
             self.projected.clear();
             self.projected.extend(positions.iter().map(|p| {
                 let c = *m * p.extend(1.0);
-                if c.is_finite() && gl::inside_clip_volume(c) {
+                // With a finite w, an infinite or NaN x, y or z fails a
+                // clip plane, so testing w alone is testing all four.
+                if c.w.is_finite() && gl::inside_clip_volume(c) {
                     gl::project(c, vp)
                 } else {
                     OUTSIDE
