@@ -147,6 +147,7 @@ pub struct TexelBox {
 
 impl TexelBox {
     /// `world_from_texel`: the trilinear map of the reference box onto the corners.
+    #[inline(always)]
     pub fn world_from_texel(&self, q: Vec3) -> Vec3 {
         let c = &self.corners;
         let (u, v, w) = (q.x, q.y, q.z);
@@ -160,6 +161,7 @@ impl TexelBox {
     }
 
     /// The Jacobian columns `∂world/∂u, ∂world/∂v, ∂world/∂w` at `q`.
+    #[inline(always)]
     pub fn jacobian(&self, q: Vec3) -> [Vec3; 3] {
         let c = &self.corners;
         let (u, v, w) = (q.x, q.y, q.z);
