@@ -278,6 +278,23 @@ pub fn project(clip: Vec4, vp: Viewport) -> Projected {
     }
 }
 
+/// [`project`] for a clip-space point with `w = 1` (a parallel
+/// projection's): `1/w` is 1 and each product by it is exact, so the same
+/// values without the divisions.
+#[inline(always)]
+pub fn project_parallel(clip: Vec4, vp: Viewport) -> Projected {
+    debug_assert!(clip.w == 1.0);
+    let (xn, yn, zn) = (clip.x as f64, clip.y as f64, clip.z as f64);
+    let x = (xn + 1.0) * 0.5 * vp.width as f64;
+    let y = (yn + 1.0) * 0.5 * vp.height as f64;
+    Projected {
+        fx: snap(x),
+        fy: snap(y),
+        z: (zn + 1.0) * 0.5,
+        inv_w: 1.0,
+    }
+}
+
 /// A window-space vertex ready for scan conversion.
 #[derive(Clone, Copy)]
 struct WinVertex<const N: usize> {

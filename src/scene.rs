@@ -369,22 +369,32 @@ impl Scene {
             return Err(Error::Degenerate(format!("vertex {i} has non-finite uv")));
         }
         let nv = m.positions.len() as u32;
+        // Whether each surface names a missing texture, found once: the
+        // first triangle (in order) that fails any check names the error.
+        let missing_texture: Vec<bool> = self
+            .surfaces
+            .iter()
+            .map(|s| s.texture.is_some_and(|tex| tex >= self.textures.len()))
+            .collect();
         for (i, t) in m.triangles.iter().enumerate() {
             if t.v.iter().any(|&v| v >= nv) {
                 return Err(Error::Degenerate(format!(
                     "triangle {i} names a missing vertex"
                 )));
             }
-            let s = self.surfaces.get(t.surface as usize).ok_or_else(|| {
-                Error::Degenerate(format!("triangle {i} names a missing surface"))
-            })?;
-            if let Some(tex) = s.texture {
-                if tex >= self.textures.len() {
+            match missing_texture.get(t.surface as usize) {
+                None => {
+                    return Err(Error::Degenerate(format!(
+                        "triangle {i} names a missing surface"
+                    )))
+                }
+                Some(true) => {
                     return Err(Error::Degenerate(format!(
                         "surface '{}' names a missing texture",
-                        s.name
-                    )));
+                        self.surfaces[t.surface as usize].name
+                    )))
                 }
+                Some(false) => {}
             }
         }
         for t in &self.textures {

@@ -980,3 +980,67 @@ fn a_finite_w_and_any_non_finite_coordinate_is_outside_the_clip_volume() {
         }
     }
 }
+
+/// A scene's checks name the first triangle, in order, that fails one: a
+/// missing vertex, a missing surface, or a surface whose texture is
+/// missing; a surface no triangle uses is not checked for its texture.
+#[test]
+fn validation_names_the_first_failing_triangle_and_ignores_unused_surfaces() {
+    let message = |s: &Scene| match s.validate() {
+        Err(Error::Degenerate(m)) => m,
+        other => panic!("expected a degenerate-scene error, got {other:?}"),
+    };
+    let bad_surface = |name: &str| Surface {
+        name: name.into(),
+        material: plain_material(1.0, 1.0),
+        texture: Some(7),
+        alpha_test: false,
+    };
+    let base = ground_scene(2.0, &[occluder(1.0)], 30.0, 60.0, oblique_camera());
+    assert!(base.validate().is_ok());
+    // A surface with a missing texture that no triangle uses: accepted.
+    let mut unused = base.clone();
+    unused.surfaces.push(bad_surface("unused"));
+    assert!(unused.validate().is_ok());
+    // Triangle 1 uses it, triangle 2 names a missing vertex: triangle 1's error.
+    let mut used = unused.clone();
+    used.mesh.triangles[1].surface = 1;
+    used.mesh.triangles[2].v[0] = 1_000_000;
+    assert_eq!(message(&used), "surface 'unused' names a missing texture");
+    // Triangle 0 names a missing surface, before both.
+    let mut missing = used.clone();
+    missing.mesh.triangles[0].surface = 9;
+    assert_eq!(message(&missing), "triangle 0 names a missing surface");
+    // Only the missing vertex left.
+    let mut vertex = unused.clone();
+    vertex.mesh.triangles[2].v[0] = 1_000_000;
+    assert_eq!(message(&vertex), "triangle 2 names a missing vertex");
+}
+
+/// The parallel projection's shortcut gives exactly what the general
+/// projection gives for `w = 1`, over points spread through the clip volume.
+#[test]
+fn project_parallel_equals_project_where_w_is_one() {
+    use sylva::gl::{project, project_parallel};
+    let mut rng = Pcg32::new(5, 9);
+    for vp in [
+        Viewport {
+            width: 2048,
+            height: 2048,
+        },
+        Viewport {
+            width: 1024,
+            height: 768,
+        },
+    ] {
+        for _ in 0..20_000 {
+            let c = Vec4::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                1.0,
+            );
+            assert_eq!(project(c, vp), project_parallel(c, vp), "{c:?}");
+        }
+    }
+}

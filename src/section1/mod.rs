@@ -408,7 +408,11 @@ impl Workspace {
                 // With a finite w, an infinite or NaN x, y or z fails a
                 // clip plane, so testing w alone is testing all four.
                 if c.w.is_finite() && gl::inside_clip_volume(c) {
-                    gl::project(c, vp)
+                    if c.w == 1.0 {
+                        gl::project_parallel(c, vp)
+                    } else {
+                        gl::project(c, vp)
+                    }
                 } else {
                     OUTSIDE
                 }
