@@ -550,20 +550,31 @@ fn scan_triangle<const N: usize>(
     );
     let corners = [&a.varyings, &b.varyings, &c.varyings];
     let inv_w = [a.p.inv_w, b.p.inv_w, c.p.inv_w];
+    // And from one row of pixel centres to the next (`E(x, y + s) = E + dx·s`).
+    let (r0, r1, r2) = (
+        (c.p.fx - b.p.fx) * s,
+        (a.p.fx - c.p.fx) * s,
+        (b.p.fx - a.p.fx) * s,
+    );
     let cx0 = px0 * s + s / 2;
-    for py in py0..py1 + 1 {
-        let cy = py * s + s / 2;
-        // Biased edge functions, one step left of the first pixel.
-        let mut e0 = edge_function(b.p.fx, b.p.fy, c.p.fx, c.p.fy, cx0, cy) - d0 + b0;
-        let mut e1 = edge_function(c.p.fx, c.p.fy, a.p.fx, a.p.fy, cx0, cy) - d1 + b1;
-        let mut e2 = edge_function(a.p.fx, a.p.fy, b.p.fx, b.p.fy, cx0, cy) - d2 + b2;
-        for px in px0..px1 + 1 {
+    let cy0 = py0 * s + s / 2;
+    // Biased edge functions at the first row, one step left of the first pixel.
+    let mut f0 = edge_function(b.p.fx, b.p.fy, c.p.fx, c.p.fy, cx0, cy0) - d0 + b0;
+    let mut f1 = edge_function(c.p.fx, c.p.fy, a.p.fx, a.p.fy, cx0, cy0) - d1 + b1;
+    let mut f2 = edge_function(a.p.fx, a.p.fy, b.p.fx, b.p.fy, cx0, cy0) - d2 + b2;
+    let mut py = py0;
+    while py <= py1 {
+        let (mut e0, mut e1, mut e2) = (f0, f1, f2);
+        let mut px = px0;
+        while px <= px1 {
             e0 += d0;
             e1 += d1;
             e2 += d2;
+            px += 1;
             if (e0 | e1 | e2) < 0 {
                 continue;
             }
+            let px = px - 1;
             let l0 = (e0 - b0) as f64 * inv_area;
             let l1 = (e1 - b1) as f64 * inv_area;
             let l2 = (e2 - b2) as f64 * inv_area;
@@ -578,6 +589,10 @@ fn scan_triangle<const N: usize>(
                 corners,
             });
         }
+        f0 += r0;
+        f1 += r1;
+        f2 += r2;
+        py += 1;
     }
 }
 
