@@ -196,7 +196,9 @@ fn id_stage(name: &'static str, ids: &Pixmap, pool: &mut section1::Pool) -> Stag
     data.resize(n * 3, 0);
     let mut view = pool.take_u8(n * 3);
     view.resize(n * 3, 0);
-    // Opaque pixels: the RGBA bytes hold the IDcolor exactly.
+    // Opaque pixels: the RGBA bytes hold the IDcolor exactly. Neighbours
+    // mostly share an ID, so the last view colour is kept.
+    let mut last = (0u32, id_view_color(0));
     for ((px, d), v) in ids
         .data()
         .chunks_exact(4)
@@ -205,7 +207,10 @@ fn id_stage(name: &'static str, ids: &Pixmap, pool: &mut section1::Pool) -> Stag
     {
         let id = (px[0] as u32) << 16 | (px[1] as u32) << 8 | px[2] as u32;
         d.copy_from_slice(&px[..3]);
-        v.copy_from_slice(&id_view_color(id));
+        if id != last.0 {
+            last = (id, id_view_color(id));
+        }
+        v.copy_from_slice(&last.1);
     }
     Stage {
         name,
