@@ -324,8 +324,15 @@ pub fn owns_edge(dx: i64, dy: i64) -> bool {
 /// True when `p` is inside all six clip planes with `w > 0`: such a vertex
 /// needs no clipping, and a triangle of three such vertices may be drawn by
 /// [`rasterize_projected`].
+///
+/// Written as `w − |x| ≥ 0` per axis, which is both of its planes: with
+/// `w > 0`, for `x ≥ 0` (and `−0`) `w + x ≥ 0` always holds and `w − |x|`
+/// is `w − x`; for `x < 0` `w − x ≥ 0` always holds and `w − |x|` is
+/// `w + x`, the same rounding; a NaN fails both ways (tested, with
+/// infinities).
+#[inline(always)]
 pub fn inside_clip_volume(p: Vec4) -> bool {
-    p.w > 0.0 && (0..6).all(|k| plane_distance(p, k) >= 0.0)
+    p.w > 0.0 && p.w - p.x.abs() >= 0.0 && p.w - p.y.abs() >= 0.0 && p.w - p.z.abs() >= 0.0
 }
 
 /// Scan-convert one triangle: clip, project, snap, and call `emit` for every

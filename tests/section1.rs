@@ -1044,3 +1044,68 @@ fn project_parallel_equals_project_where_w_is_one() {
         }
     }
 }
+
+/// The clip-volume test as `|x|, |y|, |z| ≤ w` agrees with the six plane
+/// distances `w ± x`, `w ± y`, `w ± z ≥ 0` (GL 1.1 §2.11), written out here,
+/// on random points near the planes and on zeros, infinities and NaN.
+#[test]
+fn the_clip_volume_test_agrees_with_the_six_plane_distances() {
+    use sylva::gl::inside_clip_volume;
+    let planes = |p: Vec4| {
+        p.w > 0.0
+            && p.w + p.x >= 0.0
+            && p.w - p.x >= 0.0
+            && p.w + p.y >= 0.0
+            && p.w - p.y >= 0.0
+            && p.w + p.z >= 0.0
+            && p.w - p.z >= 0.0
+    };
+    let special = [
+        0.0f32,
+        -0.0,
+        1.0,
+        -1.0,
+        1e-30,
+        -1e-30,
+        3.4e38,
+        -3.4e38,
+        f32::MAX,
+        -f32::MAX,
+        f32::MIN_POSITIVE,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+    ];
+    let mut rng = Pcg32::new(3, 4);
+    let mut checked = 0;
+    for _ in 0..200_000 {
+        let w = rng.range(-0.5, 4.0);
+        // Points on, just inside and just outside the planes.
+        let near = |r: &mut Pcg32| {
+            let k = r.range(-1.0, 1.0);
+            let v = w * if r.range(0.0, 1.0) < 0.3 {
+                k.signum()
+            } else {
+                k
+            };
+            let bits = v.to_bits() as i64 + (r.range(-3.0, 3.0) as i64);
+            f32::from_bits(bits.clamp(0, u32::MAX as i64) as u32)
+        };
+        let p = Vec4::new(near(&mut rng), near(&mut rng), near(&mut rng), w);
+        assert_eq!(inside_clip_volume(p), planes(p), "{p:?}");
+        checked += 1;
+    }
+    for &x in &special {
+        for &w in &special {
+            for p in [
+                Vec4::new(x, 0.0, 0.0, w),
+                Vec4::new(0.0, x, 0.5, w),
+                Vec4::new(0.2, 0.1, x, w),
+            ] {
+                assert_eq!(inside_clip_volume(p), planes(p), "{p:?}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 200_000);
+}
