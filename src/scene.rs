@@ -108,6 +108,9 @@ impl Texture {
     }
 }
 
+/// The exponent bits of an f32: all set exactly for ±∞ and NaN.
+const F32_EXPONENT: u32 = 0x7f80_0000;
+
 /// Alpha-test reference: a fragment survives when its alpha is `> 0.5`
 /// (glAlphaFunc(GL_GREATER, 0.5)), in every pass and on every ray (A4).
 pub const ALPHA_TEST_REF: f32 = 0.5;
@@ -355,17 +358,33 @@ impl Scene {
                 "mesh vertex arrays differ in length",
             )));
         }
-        if let Some(i) = m.positions.iter().position(|p| !p.is_finite()) {
+        // One pass that only says whether any is not finite (an OR of the
+        // exponent tests, with no early exit), and the index looked for
+        // only then.
+        let non_finite = |x: f32| (x.to_bits() & F32_EXPONENT == F32_EXPONENT) as u32;
+        let any3 = |v: &[Vec3]| {
+            v.iter().fold(0, |a, p| {
+                a | non_finite(p.x) | non_finite(p.y) | non_finite(p.z)
+            }) != 0
+        };
+        if any3(&m.positions) {
+            let i = m.positions.iter().position(|p| !p.is_finite()).unwrap_or(0);
             return Err(Error::Degenerate(format!(
                 "vertex {i} has a non-finite position"
             )));
         }
-        if let Some(i) = m.normals.iter().position(|n| !n.is_finite()) {
+        if any3(&m.normals) {
+            let i = m.normals.iter().position(|n| !n.is_finite()).unwrap_or(0);
             return Err(Error::Degenerate(format!(
                 "vertex {i} has a non-finite normal"
             )));
         }
-        if let Some(i) = m.uvs.iter().position(|t| !t.is_finite()) {
+        if m.uvs
+            .iter()
+            .fold(0, |a, t| a | non_finite(t.x) | non_finite(t.y))
+            != 0
+        {
+            let i = m.uvs.iter().position(|t| !t.is_finite()).unwrap_or(0);
             return Err(Error::Degenerate(format!("vertex {i} has non-finite uv")));
         }
         let nv = m.positions.len() as u32;

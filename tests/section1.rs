@@ -1109,3 +1109,35 @@ fn the_clip_volume_test_agrees_with_the_six_plane_distances() {
     }
     assert!(checked > 200_000);
 }
+
+/// A non-finite position, normal or uv (∞, −∞ or NaN, in any component) is
+/// refused naming its vertex, the first such; a finite mesh, including
+/// values next to the largest float and subnormals, is accepted.
+#[test]
+fn validation_names_the_first_vertex_with_a_non_finite_number() {
+    let message = |s: &Scene| match s.validate() {
+        Err(Error::Degenerate(m)) => m,
+        other => panic!("expected a degenerate-scene error, got {other:?}"),
+    };
+    let mut base = ground_scene(2.0, &[occluder(1.0)], 30.0, 60.0, oblique_camera());
+    base.mesh.normals[1] = Vec3::new(f32::MAX, -f32::MAX, 1e-45);
+    base.mesh.uvs[2] = Vec2::new(f32::MIN_POSITIVE, -3.0e38);
+    assert!(base.validate().is_ok());
+    for bad in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+        for axis in 0..3 {
+            let mut s = base.clone();
+            s.mesh.positions[3][axis] = bad;
+            s.mesh.positions[5][axis] = bad;
+            assert_eq!(message(&s), "vertex 3 has a non-finite position");
+            let mut s = base.clone();
+            s.mesh.normals[4][axis] = bad;
+            assert_eq!(message(&s), "vertex 4 has a non-finite normal");
+            if axis < 2 {
+                let mut s = base.clone();
+                s.mesh.uvs[6][axis] = bad;
+                s.mesh.uvs[2][axis] = bad;
+                assert_eq!(message(&s), "vertex 2 has non-finite uv");
+            }
+        }
+    }
+}
