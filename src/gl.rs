@@ -58,11 +58,20 @@ pub struct Viewport {
 /// GL 1.1 §2.10.1: perspective division (as multiplication by `1/w`, in f64)
 /// then the viewport transform with glDepthRange(0, 1). Used by the rasterizer and by every lookup into a
 /// buffer, so the two agree to the bit.
+///
+/// For `w = 1` (a parallel projection's points) `1/w` is 1 and each product
+/// by it is exact, so the division is skipped: the same values.
 pub fn window_from_clip(clip: Vec4, vp: Viewport) -> (f64, f64, f64) {
-    let inv_w = 1.0 / clip.w as f64;
-    let xn = clip.x as f64 * inv_w;
-    let yn = clip.y as f64 * inv_w;
-    let zn = clip.z as f64 * inv_w;
+    let (xn, yn, zn) = if clip.w == 1.0 {
+        (clip.x as f64, clip.y as f64, clip.z as f64)
+    } else {
+        let inv_w = 1.0 / clip.w as f64;
+        (
+            clip.x as f64 * inv_w,
+            clip.y as f64 * inv_w,
+            clip.z as f64 * inv_w,
+        )
+    };
     (
         (xn + 1.0) * 0.5 * vp.width as f64,
         (yn + 1.0) * 0.5 * vp.height as f64,
@@ -274,24 +283,11 @@ pub fn project(clip: Vec4, vp: Viewport) -> Projected {
         fx: snap(x),
         fy: snap(y),
         z,
-        inv_w: 1.0 / clip.w as f64,
-    }
-}
-
-/// [`project`] for a clip-space point with `w = 1` (a parallel
-/// projection's): `1/w` is 1 and each product by it is exact, so the same
-/// values without the divisions.
-#[inline(always)]
-pub fn project_parallel(clip: Vec4, vp: Viewport) -> Projected {
-    debug_assert!(clip.w == 1.0);
-    let (xn, yn, zn) = (clip.x as f64, clip.y as f64, clip.z as f64);
-    let x = (xn + 1.0) * 0.5 * vp.width as f64;
-    let y = (yn + 1.0) * 0.5 * vp.height as f64;
-    Projected {
-        fx: snap(x),
-        fy: snap(y),
-        z: (zn + 1.0) * 0.5,
-        inv_w: 1.0,
+        inv_w: if clip.w == 1.0 {
+            1.0
+        } else {
+            1.0 / clip.w as f64
+        },
     }
 }
 

@@ -1017,11 +1017,24 @@ fn validation_names_the_first_failing_triangle_and_ignores_unused_surfaces() {
     assert_eq!(message(&vertex), "triangle 2 names a missing vertex");
 }
 
-/// The parallel projection's shortcut gives exactly what the general
-/// projection gives for `w = 1`, over points spread through the clip volume.
+/// For `w = 1` the projection skips its divisions by `w`; it gives exactly
+/// what the divisions give (GL 1.1 §2.10: `x/w`, the viewport transform,
+/// the 1/256 snap, written out here), over points spread through the clip
+/// volume, and a point with another `w` still divides.
 #[test]
-fn project_parallel_equals_project_where_w_is_one() {
-    use sylva::gl::{project, project_parallel};
+fn the_projection_of_w_one_equals_the_divided_formula() {
+    use sylva::gl::project;
+    let divided = |c: Vec4, vp: Viewport| {
+        let inv_w = 1.0 / c.w as f64;
+        let (xn, yn, zn) = (c.x as f64 * inv_w, c.y as f64 * inv_w, c.z as f64 * inv_w);
+        let snap = |v: f64| sylva::math::round_to_i64(v * 256.0);
+        (
+            snap((xn + 1.0) * 0.5 * vp.width as f64),
+            snap((yn + 1.0) * 0.5 * vp.height as f64),
+            (zn + 1.0) * 0.5,
+            1.0 / c.w as f64,
+        )
+    };
     let mut rng = Pcg32::new(5, 9);
     for vp in [
         Viewport {
@@ -1033,14 +1046,11 @@ fn project_parallel_equals_project_where_w_is_one() {
             height: 768,
         },
     ] {
-        for _ in 0..20_000 {
-            let c = Vec4::new(
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                1.0,
-            );
-            assert_eq!(project(c, vp), project_parallel(c, vp), "{c:?}");
+        for k in 0..20_000 {
+            let w = if k % 4 == 3 { rng.range(0.5, 3.0) } else { 1.0 };
+            let c = Vec4::new(rng.range(-w, w), rng.range(-w, w), rng.range(-w, w), w);
+            let p = project(c, vp);
+            assert_eq!((p.fx, p.fy, p.z, p.inv_w), divided(c, vp), "{c:?}");
         }
     }
 }

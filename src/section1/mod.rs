@@ -408,11 +408,7 @@ impl Workspace {
                 // With a finite w, an infinite or NaN x, y or z fails a
                 // clip plane, so testing w alone is testing all four.
                 if c.w.is_finite() && gl::inside_clip_volume(c) {
-                    if c.w == 1.0 {
-                        gl::project_parallel(c, vp)
-                    } else {
-                        gl::project(c, vp)
-                    }
+                    gl::project(c, vp)
                 } else {
                     OUTSIDE
                 }
