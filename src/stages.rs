@@ -198,17 +198,18 @@ fn id_stage(name: &'static str, ids: &Pixmap, pool: &mut section1::Pool) -> Stag
     view.resize(n * 3, 0);
     // Opaque pixels: the RGBA bytes hold the IDcolor exactly. Neighbours
     // mostly share an ID, so the last view colour is kept.
-    let mut last = (0u32, id_view_color(0));
+    // Equal RGBA words are equal IDs (every pixel is opaque).
+    let mut last = ([0u8, 0, 0, 255], id_view_color(0));
     for ((px, d), v) in ids
         .data()
         .chunks_exact(4)
         .zip(data.chunks_exact_mut(3))
         .zip(view.chunks_exact_mut(3))
     {
-        let id = (px[0] as u32) << 16 | (px[1] as u32) << 8 | px[2] as u32;
         d.copy_from_slice(&px[..3]);
-        if id != last.0 {
-            last = (id, id_view_color(id));
+        if px != last.0 {
+            let id = (px[0] as u32) << 16 | (px[1] as u32) << 8 | px[2] as u32;
+            last = ([px[0], px[1], px[2], px[3]], id_view_color(id));
         }
         v.copy_from_slice(&last.1);
     }
@@ -219,6 +220,33 @@ fn id_stage(name: &'static str, ids: &Pixmap, pool: &mut section1::Pool) -> Stag
         data: StageData::U8 { channels: 3, data },
         view,
     }
+}
+
+/// The low three bytes (little-endian) of each of four words, in order, as
+/// twelve bytes.
+#[inline(always)]
+fn put_rgb4(out: &mut [u8], p: [u32; 4]) {
+    let w0 = p[0] & 0xFF_FFFF | p[1] << 24;
+    let w1 = (p[1] >> 8) & 0xFFFF | p[2] << 16;
+    let w2 = (p[2] >> 16) & 0xFF | p[3] << 8;
+    out[0..4].copy_from_slice(&w0.to_le_bytes());
+    out[4..8].copy_from_slice(&w1.to_le_bytes());
+    out[8..12].copy_from_slice(&w2.to_le_bytes());
+}
+
+/// A grey view of `n` values: each value three times.
+fn grey_view(pool: &mut section1::Pool, values: &[u8]) -> Vec<u8> {
+    let n = values.len();
+    let mut view = pool.take_u8(n * 3);
+    view.resize(n * 3, 0);
+    let grey = |v: u8| v as u32 * 0x01_01_01;
+    for (s, out) in values.chunks_exact(4).zip(view.chunks_exact_mut(12)) {
+        put_rgb4(out, [grey(s[0]), grey(s[1]), grey(s[2]), grey(s[3])]);
+    }
+    for i in n / 4 * 4..n {
+        view[3 * i..3 * i + 3].fill(values[i]);
+    }
+    view
 }
 
 fn image_stage(name: &'static str, img: &Image, pool: &mut section1::Pool) -> Stage {
@@ -245,16 +273,18 @@ fn pixmap_rgb(p: &Pixmap, pool: &mut section1::Pool) -> Vec<u8> {
     v
 }
 
-/// [`Image::to_pixmap`] on a buffer of `pool` (the same bytes: each pixel
-/// opaque, its channels by A16).
-fn pixmap_in(img: &Image, pool: &mut section1::Pool) -> Result<Pixmap, Error> {
-    let mut bytes = pool.take_u8(img.rgb.len() * 4);
-    bytes.extend(
-        img.rgb
-            .iter()
-            .flat_map(|c| [to_u8(c[0]), to_u8(c[1]), to_u8(c[2]), 255]),
-    );
-    tiny_skia::IntSize::from_wh(img.width, img.height)
+/// [`Image::to_pixmap`] on a buffer of `pool`, from the image's stage
+/// `view` (its channels by A16, the same bytes `to_pixmap` computes), each
+/// pixel opaque.
+fn pixmap_in(
+    view: &[u8],
+    width: u32,
+    height: u32,
+    pool: &mut section1::Pool,
+) -> Result<Pixmap, Error> {
+    let mut bytes = pool.take_u8(view.len() / 3 * 4);
+    bytes.extend(view.chunks_exact(3).flat_map(|c| [c[0], c[1], c[2], 255]));
+    tiny_skia::IntSize::from_wh(width, height)
         .and_then(|size| Pixmap::from_vec(bytes, size))
         .ok_or_else(|| Error::Degenerate(alloc::string::String::from("empty image")))
 }
@@ -394,11 +424,10 @@ pub fn render_section1_in(
     };
     out.push(id_stage("sz-id", &sz.ids, &mut ws.pool));
     progress(Progress::StageDone("sz-id"));
-    let mut depth_view = ws.pool.take_u8(sz.depth.len() * 3);
-    depth_view.extend(sz.depth.iter().flat_map(|d| {
-        let v = to_u8(1.0 - d);
-        [v, v, v]
-    }));
+    let mut grey = ws.pool.take_u8(sz.depth.len());
+    grey.extend(sz.depth.iter().map(|d| to_u8(1.0 - d)));
+    let depth_view = grey_view(&mut ws.pool, &grey);
+    ws.pool.give_u8(grey);
     let sz_depth_stage = out.len();
     out.push(Stage {
         name: "sz-depth",
@@ -447,6 +476,7 @@ pub fn render_section1_in(
     // drawing every triangle again (`section1::lit_passes_from_sc`); B's
     // work is done with A's.
     let (a, b) = section1::lit_passes_from_sc(scene, &sc, ws, &mut work_of(p_a, progress));
+    let stage_a = out.len();
     out.push(image_stage("a", &a, &mut ws.pool));
     progress(Progress::StageDone("a"));
     let triangles = scene.mesh.triangles.len() as u64;
@@ -473,8 +503,7 @@ pub fn render_section1_in(
         &mut work_of(p_mask, progress),
     );
     swap_depth(&mut out, &mut sz);
-    let mut mask_view = ws.pool.take_u8(mask.len() * 3);
-    mask_view.extend(mask.iter().flat_map(|m| [*m, *m, *m]));
+    let mask_view = grey_view(&mut ws.pool, &mask);
     let mut mask_data = ws.pool.take_u8(mask.len());
     mask_data.extend_from_slice(&mask);
     out.push(Stage {
@@ -489,8 +518,8 @@ pub fn render_section1_in(
     });
     progress(Progress::StageDone("shadow-mask"));
 
-    let a8 = pixmap_in(&a, &mut ws.pool)?;
-    let b8 = pixmap_in(&b, &mut ws.pool)?;
+    let a8 = pixmap_in(&out[stage_a].view, a.width, a.height, &mut ws.pool)?;
+    let b8 = pixmap_in(&out[stage_a + 1].view, b.width, b.height, &mut ws.pool)?;
     let (fin, mask) = section1::s5_composite_over(a8, &b8, mask)?;
     let rgb = pixmap_rgb(&fin, &mut ws.pool);
     let mut view = ws.pool.take_u8(rgb.len());
@@ -990,4 +1019,51 @@ pub fn resolve_supersample(
         },
     );
     Ok(stages)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn put_rgb4_writes_the_low_three_bytes_of_each_word_in_order() {
+        let mut out = [0u8; 12];
+        put_rgb4(
+            &mut out,
+            [0xAA_030201, 0xBB_060504, 0xCC_090807, 0xDD_0C0B0A],
+        );
+        assert_eq!(out, [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]);
+    }
+
+    #[test]
+    fn grey_view_repeats_each_value_three_times_for_every_length() {
+        for n in 0..9usize {
+            let values: Vec<u8> = (0..n as u8).map(|v| v * 17 + 1).collect();
+            let mut pool = section1::Pool::default();
+            let view = grey_view(&mut pool, &values);
+            let expected: Vec<u8> = values.iter().flat_map(|v| [*v, *v, *v]).collect();
+            assert_eq!(view, expected, "n = {n}");
+        }
+    }
+
+    #[test]
+    fn pixmap_in_from_an_image_stage_view_is_the_image_to_pixmap() {
+        // Values in range, out of range and NaN (A16's clamp and cast).
+        let img = Image {
+            width: 3,
+            height: 2,
+            rgb: alloc::vec![
+                [0.0, 0.5, 1.0],
+                [-1.0, 2.0, f32::NAN],
+                [0.1, 0.2, 0.3],
+                [0.998, 0.002, 0.5019608],
+                [1.0, 1.0, 1.0],
+                [0.0, 0.0, 0.0],
+            ],
+        };
+        let mut pool = section1::Pool::default();
+        let stage = image_stage("a", &img, &mut pool);
+        let p = pixmap_in(&stage.view, img.width, img.height, &mut pool).unwrap();
+        assert_eq!(p, img.to_pixmap());
+    }
 }
