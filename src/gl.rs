@@ -511,12 +511,15 @@ fn fan<const N: usize>(
 }
 
 /// The pixels `first..=last` whose centre `p·s + s/2` lies in the snapped
-/// interval `[min, max]`, within the scissor's `lo..hi`.
+/// interval `[min, max]`, within the scissor's `lo..hi`: `first` is the
+/// smallest `p` with `p·s + s/2 ≥ min` (a ceiling), `last` the largest
+/// with `p·s + s/2 ≤ max` (a floor). Empty (`first > last`) when no centre
+/// lies in it.
 #[inline(always)]
 fn pixel_span(min: i64, max: i64, lo: u32, hi: u32) -> (i64, i64) {
     let s = SUBPIXEL_SCALE;
     (
-        ((min - s / 2).div_euclid(s)).max(lo as i64),
+        ((min - s / 2 + (s - 1)).div_euclid(s)).max(lo as i64),
         ((max - s / 2).div_euclid(s)).min(hi as i64 - 1),
     )
 }
@@ -636,4 +639,36 @@ impl DepthBuffer {
 /// Index into a top-row-first image of the window pixel `(x, y)` (y up).
 pub fn image_index(x: u32, y: u32, vp: Viewport) -> usize {
     ((vp.height - 1 - y) * vp.width + x) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `pixel_span` against the centres counted one by one: the first and
+    /// last pixel of `lo..hi` whose centre `p·s + s/2` is in `[min, max]`.
+    #[test]
+    fn pixel_span_is_the_pixels_whose_centres_lie_in_the_interval() {
+        let s = SUBPIXEL_SCALE;
+        let (lo, hi) = (0u32, 6u32);
+        for min in -2 * s..7 * s {
+            for max in [
+                min,
+                min + 1,
+                min + s / 2,
+                min + s - 1,
+                min + s,
+                min + 3 * s + 7,
+            ] {
+                let inside: alloc::vec::Vec<i64> = (lo as i64..hi as i64)
+                    .filter(|p| (min..=max).contains(&(p * s + s / 2)))
+                    .collect();
+                let (first, last) = pixel_span(min, max, lo, hi);
+                match (inside.first(), inside.last()) {
+                    (Some(&f), Some(&l)) => assert_eq!((first, last), (f, l), "[{min}, {max}]"),
+                    _ => assert!(first > last, "[{min}, {max}]: {first}..={last} not empty"),
+                }
+            }
+        }
+    }
 }
