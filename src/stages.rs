@@ -234,17 +234,17 @@ fn put_rgb4(out: &mut [u8], p: [u32; 4]) {
     out[8..12].copy_from_slice(&w2.to_le_bytes());
 }
 
-/// A grey view of `n` values: each value three times.
-fn grey_view(pool: &mut section1::Pool, values: &[u8]) -> Vec<u8> {
+/// A grey view of `values`: each one's grey level `level(v)` three times.
+fn grey_view<T: Copy>(pool: &mut section1::Pool, values: &[T], level: impl Fn(T) -> u8) -> Vec<u8> {
     let n = values.len();
     let mut view = pool.take_u8(n * 3);
     view.resize(n * 3, 0);
-    let grey = |v: u8| v as u32 * 0x01_01_01;
+    let grey = |v: T| level(v) as u32 * 0x01_01_01;
     for (s, out) in values.chunks_exact(4).zip(view.chunks_exact_mut(12)) {
         put_rgb4(out, [grey(s[0]), grey(s[1]), grey(s[2]), grey(s[3])]);
     }
     for i in n / 4 * 4..n {
-        view[3 * i..3 * i + 3].fill(values[i]);
+        view[3 * i..3 * i + 3].fill(level(values[i]));
     }
     view
 }
@@ -424,10 +424,7 @@ pub fn render_section1_in(
     };
     out.push(id_stage("sz-id", &sz.ids, &mut ws.pool));
     progress(Progress::StageDone("sz-id"));
-    let mut grey = ws.pool.take_u8(sz.depth.len());
-    grey.extend(sz.depth.iter().map(|d| to_u8(1.0 - d)));
-    let depth_view = grey_view(&mut ws.pool, &grey);
-    ws.pool.give_u8(grey);
+    let depth_view = grey_view(&mut ws.pool, &sz.depth, |d| to_u8(1.0 - d));
     let sz_depth_stage = out.len();
     out.push(Stage {
         name: "sz-depth",
@@ -503,7 +500,7 @@ pub fn render_section1_in(
         &mut work_of(p_mask, progress),
     );
     swap_depth(&mut out, &mut sz);
-    let mask_view = grey_view(&mut ws.pool, &mask);
+    let mask_view = grey_view(&mut ws.pool, &mask, |m| m);
     let mut mask_data = ws.pool.take_u8(mask.len());
     mask_data.extend_from_slice(&mask);
     out.push(Stage {
@@ -1040,7 +1037,7 @@ mod tests {
         for n in 0..9usize {
             let values: Vec<u8> = (0..n as u8).map(|v| v * 17 + 1).collect();
             let mut pool = section1::Pool::default();
-            let view = grey_view(&mut pool, &values);
+            let view = grey_view(&mut pool, &values, |v| v);
             let expected: Vec<u8> = values.iter().flat_map(|v| [*v, *v, *v]).collect();
             assert_eq!(view, expected, "n = {n}");
         }
