@@ -291,6 +291,7 @@ fn draw<const N: usize>(
     let every = total.div_ceil(vp.height.max(1) as u64).max(1);
     let clip_of = |v: u32| *clip_from_world * mesh.positions[v as usize].extend(1.0);
     let projected = ws.projection(scene, clip_from_world, vp);
+    let mut next_report = every;
     for (ti, tri) in mesh.triangles.iter().enumerate() {
         let surface = &scene.surfaces[tri.surface as usize];
         let texture = surface.texture.map(|t| &scene.textures[t]);
@@ -333,9 +334,14 @@ fn draw<const N: usize>(
             });
             gl::rasterize_lazy(&verts, vp, Scissor::full(vp), &mut fragment);
         }
+        // Every `every` triangles and at the last (counted, not found by
+        // a division per triangle).
         let done = ti as u64 + 1;
-        if done.is_multiple_of(every) || done == total {
+        if done == next_report || done == total {
             work(done, total);
+            if done == next_report {
+                next_report += every;
+            }
         }
     }
 }

@@ -140,9 +140,15 @@ pub fn shadow_mask_into(
 ) -> Vec<u8> {
     out.clear();
     let (w, h) = (sc.viewport.width.max(1) as usize, sc.viewport.height as u64);
-    let mut row_done = |i: usize| {
-        if (i + 1).is_multiple_of(w) {
-            work(((i + 1) / w) as u64, h);
+    // Called for pixel 0, 1, 2, … in order: a row is done at its last
+    // column (counted, not found by a division per pixel).
+    let (mut col, mut rows) = (0usize, 0u64);
+    let mut row_done = |_: usize| {
+        col += 1;
+        if col == w {
+            col = 0;
+            rows += 1;
+            work(rows, h);
         }
     };
     match mode {
