@@ -365,6 +365,7 @@ pub struct Workspace {
     shade: Vec<f32>,
     slot: Vec<u32>,
     colors: Vec<[u8; 3]>,
+    runs: Vec<[u32; 4]>,
     /// Buffers of stages and images given back for the next frame.
     pub pool: Pool,
 }
@@ -765,8 +766,9 @@ fn modulate<const N: usize>(
 /// an IDcolor beyond the scene's triangles panics.
 ///
 /// `work(done, total)` hears `total` = the triangles of the scene, `done`
-/// their share of the rows shaded (at most once per row, rising, and
-/// `total` at the last row); a scene without triangles reports nothing.
+/// their share of the SC-buffer's runs drawn (at most once per row of the
+/// image, rising, and `total` at the last); a scene without triangles
+/// reports nothing.
 pub fn lit_pass_from_sc(
     scene: &Scene,
     sc: &ScBuffer,
@@ -876,15 +878,17 @@ fn shade_from_sc<const N: usize, const T: usize>(
     let total = mesh.triangles.len() as u64;
     let mut reported = 0u64;
     let mut best = vec![f32::INFINITY; vp.width as usize];
+    let mut runs = core::mem::take(&mut ws.runs);
     let projected = ws.projection(scene, &clip_from_world, vp);
     let ids = sc.ids.pixels();
     let width = vp.width as usize;
-    for row in 0..vp.height as usize {
-        let y = vp.height - 1 - row as u32;
-        let line = &ids[row * width..(row + 1) * width];
-        let mut out = rgb
-            .each_mut()
-            .map(|im| &mut im[row * width..(row + 1) * width]);
+    // Every run of equal IDcolors along a row, as (triangle, row, first
+    // column, end column), drawn in that order: a run's pixels depend on
+    // its own triangle alone, so the order changes no bit, and the runs of
+    // one triangle follow one another while its vertices are in cache (in
+    // pixel order each run would fetch them afresh).
+    runs.clear();
+    for (row, line) in ids.chunks_exact(width.max(1)).enumerate() {
         let mut x0 = 0;
         while x0 < width {
             let p = line[x0];
@@ -894,54 +898,79 @@ fn shade_from_sc<const N: usize, const T: usize>(
             }
             let id = id_from_idcolor([p.red(), p.green(), p.blue()]);
             if id != 0 {
-                let ti = id as usize - 1;
-                let tri = mesh.triangles[ti];
-                let surface = &scene.surfaces[tri.surface as usize];
-                let texture = surface.texture.map(|t| &scene.textures[t]);
-                let varyings = tri.v.map(|v| corner(v as usize, tri.surface));
-                best[x0..x1].fill(f32::INFINITY);
-                let mut fragment = |f: &LazyFragment<N>| {
-                    let x = f.x as usize;
-                    if !(f.depth < best[x]) {
-                        return;
-                    }
-                    let v = f.interpolator();
-                    let texel = texture.map(|t| t.sample(v.varying(0), v.varying(1)));
-                    if let Some(t) = texel {
-                        if !surface.keeps(t.w) {
-                            return;
-                        }
-                    }
-                    best[x] = f.depth;
-                    for (t, o) in out.iter_mut().enumerate() {
-                        o[x] = modulate(f, &v, 2 + 8 * t, texel);
-                    }
-                };
-                let scissor = Scissor {
-                    x0: x0 as u32,
-                    x1: x1 as u32,
-                    y0: y,
-                    y1: y + 1,
-                };
-                let p = tri.v.map(|v| projected[v as usize]);
-                if p.iter().all(|q| q.inv_w != 0.0) {
-                    gl::rasterize_projected_lazy(&p, &varyings, scissor, &mut fragment);
-                } else {
-                    let verts = [0, 1, 2].map(|k| ClipVertex {
-                        clip: clip_from_world * mesh.positions[tri.v[k] as usize].extend(1.0),
-                        varyings: varyings[k],
-                    });
-                    gl::rasterize_lazy(&verts, vp, scissor, &mut fragment);
-                }
+                runs.push([id - 1, row as u32, x0 as u32, x1 as u32]);
             }
             x0 = x1;
         }
-        let done = total * (row as u64 + 1) / vp.height as u64;
-        if done > reported {
-            reported = done;
-            work(done, total);
+    }
+    // Distinct keys (a row and its first column name a run), so any sort
+    // gives this one order.
+    runs.sort_unstable();
+    let n_runs = runs.len() as u64;
+    let step = n_runs.div_ceil(vp.height.max(1) as u64).max(1);
+    let mut next_report = step;
+    for (k, &[ti, row, x0, x1]) in runs.iter().enumerate() {
+        let (ti, row, x0, x1) = (ti as usize, row as usize, x0 as usize, x1 as usize);
+        let y = vp.height - 1 - row as u32;
+        let mut out = rgb
+            .each_mut()
+            .map(|im| &mut im[row * width..(row + 1) * width]);
+        let tri = mesh.triangles[ti];
+        let surface = &scene.surfaces[tri.surface as usize];
+        let texture = surface.texture.map(|t| &scene.textures[t]);
+        let varyings = tri.v.map(|v| corner(v as usize, tri.surface));
+        best[x0..x1].fill(f32::INFINITY);
+        let mut fragment = |f: &LazyFragment<N>| {
+            let x = f.x as usize;
+            if !(f.depth < best[x]) {
+                return;
+            }
+            let v = f.interpolator();
+            let texel = texture.map(|t| t.sample(v.varying(0), v.varying(1)));
+            if let Some(t) = texel {
+                if !surface.keeps(t.w) {
+                    return;
+                }
+            }
+            best[x] = f.depth;
+            for (t, o) in out.iter_mut().enumerate() {
+                o[x] = modulate(f, &v, 2 + 8 * t, texel);
+            }
+        };
+        let scissor = Scissor {
+            x0: x0 as u32,
+            x1: x1 as u32,
+            y0: y,
+            y1: y + 1,
+        };
+        let p = tri.v.map(|v| projected[v as usize]);
+        if p.iter().all(|q| q.inv_w != 0.0) {
+            gl::rasterize_projected_lazy(&p, &varyings, scissor, &mut fragment);
+        } else {
+            let verts = [0, 1, 2].map(|k| ClipVertex {
+                clip: clip_from_world * mesh.positions[tri.v[k] as usize].extend(1.0),
+                varyings: varyings[k],
+            });
+            gl::rasterize_lazy(&verts, vp, scissor, &mut fragment);
+        }
+        // The triangles' share of the runs drawn, every `step` runs and at
+        // the last (so at most once per row of the image).
+        let drawn = k as u64 + 1;
+        if drawn == next_report || drawn == n_runs {
+            if drawn == next_report {
+                next_report += step;
+            }
+            let done = total * drawn / n_runs;
+            if done > reported {
+                reported = done;
+                work(done, total);
+            }
         }
     }
+    if n_runs == 0 && total > 0 {
+        work(total, total);
+    }
+    ws.runs = runs;
     ws.owner = lit_for;
     ws.shade = lit;
     ws.slot = slot;
