@@ -324,7 +324,7 @@ fn draw<const N: usize>(
             depth.data[i] = f.depth;
             write(ti, i, f, texel);
         };
-        let p = tri.v.map(|v| projected[v as usize]);
+        let p = tri.v.map(|v| projected[v as usize].unpack());
         if p.iter().all(|q| q.inv_w != 0.0) {
             gl::rasterize_projected_lazy(&p, &varyings, Scissor::full(vp), &mut fragment);
         } else {
@@ -357,7 +357,7 @@ fn draw<const N: usize>(
 /// transform and viewport, not the vertices).
 #[derive(Debug, Default)]
 pub struct Workspace {
-    projected: Vec<gl::Projected>,
+    projected: Vec<PackedVertex>,
     projected_for: Option<(Mat4, Viewport)>,
     depth: Vec<f32>,
     owner: Vec<u16>,
@@ -375,12 +375,49 @@ const NO_SLOT: u32 = u32::MAX;
 
 /// Marks a vertex outside the clip volume in [`Workspace`]'s projection
 /// (`inv_w = 0` is never the value of a projected vertex).
-const OUTSIDE: gl::Projected = gl::Projected {
+const OUTSIDE: PackedVertex = PackedVertex {
     fx: 0,
     fy: 0,
     z: 0.0,
     inv_w: 0.0,
 };
+
+/// A vertex of [`Workspace`]'s projection: [`gl::Projected`] with its
+/// snapped window coordinates as `i32` (24 bytes instead of 32). A vertex
+/// inside the clip volume has `|x/w|, |y/w| ≤ 1`, so its window
+/// coordinates lie in `[0, W]` and `[0, H]` (up to a rounding of the
+/// division), at most [`gl::MAX_VIEWPORT_SIDE`] = 2^14 pixels of
+/// [`gl::SUBPIXEL_SCALE`] = 2^8 sub-pixels: far inside `i32`, so
+/// [`PackedVertex::unpack`] gives back the same values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PackedVertex {
+    fx: i32,
+    fy: i32,
+    z: f64,
+    inv_w: f64,
+}
+
+impl PackedVertex {
+    fn pack(p: gl::Projected) -> Self {
+        debug_assert!(i32::try_from(p.fx).is_ok() && i32::try_from(p.fy).is_ok());
+        PackedVertex {
+            fx: p.fx as i32,
+            fy: p.fy as i32,
+            z: p.z,
+            inv_w: p.inv_w,
+        }
+    }
+
+    #[inline(always)]
+    fn unpack(self) -> gl::Projected {
+        gl::Projected {
+            fx: self.fx as i64,
+            fy: self.fy as i64,
+            z: self.z,
+            inv_w: self.inv_w,
+        }
+    }
+}
 
 impl Workspace {
     /// Start a frame: the scene's vertices may have moved since the last
@@ -405,7 +442,7 @@ impl Workspace {
 
     /// Each vertex inside the clip volume projected once for all its triangles;
     /// [`OUTSIDE`] for the others.
-    fn projection(&mut self, scene: &Scene, m: &Mat4, vp: Viewport) -> &[gl::Projected] {
+    fn projection(&mut self, scene: &Scene, m: &Mat4, vp: Viewport) -> &[PackedVertex] {
         let key = Some((*m, vp));
         if self.projected_for != key {
             let positions = &scene.mesh.positions;
@@ -415,7 +452,7 @@ impl Workspace {
                 // With a finite w, an infinite or NaN x, y or z fails a
                 // clip plane, so testing w alone is testing all four.
                 if c.w.is_finite() && gl::inside_clip_volume(c) {
-                    gl::project(c, vp)
+                    PackedVertex::pack(gl::project(c, vp))
                 } else {
                     OUTSIDE
                 }
@@ -943,7 +980,7 @@ fn shade_from_sc<const N: usize, const T: usize>(
             y0: y,
             y1: y + 1,
         };
-        let p = tri.v.map(|v| projected[v as usize]);
+        let p = tri.v.map(|v| projected[v as usize].unpack());
         if p.iter().all(|q| q.inv_w != 0.0) {
             gl::rasterize_projected_lazy(&p, &varyings, scissor, &mut fragment);
         } else {
@@ -993,3 +1030,54 @@ pub fn s4_image_b(scene: &Scene, vp: Viewport) -> Result<Image, Error> {
 
 mod shadow;
 pub use shadow::*;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The packed projection keeps every vertex the clip volume admits,
+    /// at the largest viewport, to the bit: its extreme corners (`x, y =
+    /// ±w`), a point just inside, and perspective and parallel `w`.
+    #[test]
+    fn a_packed_vertex_unpacks_to_the_same_projection() {
+        let side = gl::MAX_VIEWPORT_SIDE;
+        let vps = [
+            Viewport {
+                width: side,
+                height: side,
+            },
+            Viewport {
+                width: 1,
+                height: side,
+            },
+            Viewport {
+                width: 1024,
+                height: 768,
+            },
+        ];
+        for vp in vps {
+            for w in [1.0f32, 1e-3, 0.5, 7.25, 1e6] {
+                for (x, y) in [
+                    (-w, -w),
+                    (w, w),
+                    (-w, w),
+                    (w * 0.999_999_9, -w * 0.5),
+                    (0.0, 0.0),
+                ] {
+                    let c = Vec4::new(x, y, -w, w);
+                    assert!(gl::inside_clip_volume(c));
+                    let p = gl::project(c, vp);
+                    assert!(
+                        p.fx >= 0 && p.fx <= (vp.width as i64 + 1) * gl::SUBPIXEL_SCALE,
+                        "{p:?}"
+                    );
+                    assert!(
+                        p.fy >= 0 && p.fy <= (vp.height as i64 + 1) * gl::SUBPIXEL_SCALE,
+                        "{p:?}"
+                    );
+                    assert_eq!(PackedVertex::pack(p).unpack(), p, "{c:?} in {vp:?}");
+                }
+            }
+        }
+    }
+}
