@@ -196,9 +196,9 @@ fn id_stage(name: &'static str, ids: &Pixmap, pool: &mut section1::Pool) -> Stag
     data.resize(n * 3, 0);
     let mut view = pool.take_u8(n * 3);
     view.resize(n * 3, 0);
-    // Opaque pixels: the RGBA bytes hold the IDcolor exactly. Neighbours
-    // mostly share an ID, so the last view colour is kept.
-    // Equal RGBA words are equal IDs (every pixel is opaque).
+    // Opaque pixels: the RGBA bytes hold the IDcolor exactly, so equal
+    // pixels are equal IDs. Neighbours mostly share an ID, so the last
+    // view colour is kept.
     let mut last = ([0u8, 0, 0, 255], id_view_color(0));
     for ((px, d), v) in ids
         .data()
@@ -480,6 +480,7 @@ pub fn render_section1_in(
     if triangles > 0 {
         work_of(p_b, progress)(triangles, triangles);
     }
+    let stage_b = out.len();
     out.push(image_stage("b", &b, &mut ws.pool));
     progress(Progress::StageDone("b"));
 
@@ -516,7 +517,7 @@ pub fn render_section1_in(
     progress(Progress::StageDone("shadow-mask"));
 
     let a8 = pixmap_in(&out[stage_a].view, a.width, a.height, &mut ws.pool)?;
-    let b8 = pixmap_in(&out[stage_a + 1].view, b.width, b.height, &mut ws.pool)?;
+    let b8 = pixmap_in(&out[stage_b].view, b.width, b.height, &mut ws.pool)?;
     let (fin, mask) = section1::s5_composite_over(a8, &b8, mask)?;
     let rgb = pixmap_rgb(&fin, &mut ws.pool);
     let mut view = ws.pool.take_u8(rgb.len());
