@@ -288,10 +288,8 @@ fn draw<const N: usize>(
         height: depth.height,
     };
     let total = mesh.triangles.len() as u64;
-    let every = total.div_ceil(vp.height.max(1) as u64).max(1);
-    let clip_of = |v: u32| *clip_from_world * mesh.positions[v as usize].extend(1.0);
+    let mut reports = Reports::new(total, vp.height);
     let projected = ws.projection(scene, clip_from_world, vp);
-    let mut next_report = every;
     for (ti, tri) in mesh.triangles.iter().enumerate() {
         let surface = &scene.surfaces[tri.surface as usize];
         let texture = surface.texture.map(|t| &scene.textures[t]);
@@ -324,25 +322,79 @@ fn draw<const N: usize>(
             depth.data[i] = f.depth;
             write(ti, i, f, texel);
         };
-        let p = tri.v.map(|v| projected[v as usize].unpack());
-        if p.iter().all(|q| q.inv_w != 0.0) {
-            gl::rasterize_projected_lazy(&p, &varyings, Scissor::full(vp), &mut fragment);
-        } else {
-            let verts = [0, 1, 2].map(|k| ClipVertex {
-                clip: clip_of(tri.v[k]),
-                varyings: varyings[k],
-            });
-            gl::rasterize_lazy(&verts, vp, Scissor::full(vp), &mut fragment);
-        }
-        // Every `every` triangles and at the last (counted, not found by
-        // a division per triangle).
+        let scissor = Scissor::full(vp);
+        raster_mesh_triangle(
+            mesh,
+            projected,
+            clip_from_world,
+            tri,
+            &varyings,
+            vp,
+            scissor,
+            &mut fragment,
+        );
         let done = ti as u64 + 1;
-        if done == next_report || done == total {
+        if reports.due(done) {
             work(done, total);
-            if done == next_report {
-                next_report += every;
-            }
         }
+    }
+}
+
+/// One triangle of the mesh through the rasterizer with `varyings` at its
+/// corners: from the kept projection when its three vertices are inside
+/// the clip volume, else clipped from clip space.
+// The arguments are what one GL draw of one triangle sets.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn raster_mesh_triangle<const N: usize>(
+    mesh: &crate::scene::Mesh,
+    projected: &[PackedVertex],
+    clip_from_world: &Mat4,
+    tri: &crate::scene::Triangle,
+    varyings: &[[f32; N]; 3],
+    vp: Viewport,
+    scissor: Scissor,
+    emit: &mut impl FnMut(&LazyFragment<N>),
+) {
+    let p = tri.v.map(|v| projected[v as usize].unpack());
+    if p.iter().all(|q| q.inv_w != 0.0) {
+        gl::rasterize_projected_lazy(&p, varyings, scissor, emit);
+    } else {
+        let verts = [0, 1, 2].map(|k| ClipVertex {
+            clip: *clip_from_world * mesh.positions[tri.v[k] as usize].extend(1.0),
+            varyings: varyings[k],
+        });
+        gl::rasterize_lazy(&verts, vp, scissor, emit);
+    }
+}
+
+/// When a pass reports its progress over `total` items: every
+/// `⌈total / parts⌉` items and at the last (counted, not found by a
+/// division per item).
+struct Reports {
+    total: u64,
+    step: u64,
+    next: u64,
+}
+
+impl Reports {
+    fn new(total: u64, parts: u32) -> Self {
+        let step = total.div_ceil(parts.max(1) as u64).max(1);
+        Reports {
+            total,
+            step,
+            next: step,
+        }
+    }
+
+    /// Whether `done` (counting 1, 2, … in order) is a reporting point.
+    #[inline(always)]
+    fn due(&mut self, done: u64) -> bool {
+        let step_reached = done == self.next;
+        if step_reached {
+            self.next += self.step;
+        }
+        step_reached || done == self.total
     }
 }
 
@@ -944,8 +996,7 @@ fn shade_from_sc<const N: usize, const T: usize>(
     // gives this one order.
     runs.sort_unstable();
     let n_runs = runs.len() as u64;
-    let step = n_runs.div_ceil(vp.height.max(1) as u64).max(1);
-    let mut next_report = step;
+    let mut reports = Reports::new(n_runs, vp.height);
     for (k, &[ti, row, x0, x1]) in runs.iter().enumerate() {
         let (ti, row, x0, x1) = (ti as usize, row as usize, x0 as usize, x1 as usize);
         let y = vp.height - 1 - row as u32;
@@ -980,23 +1031,20 @@ fn shade_from_sc<const N: usize, const T: usize>(
             y0: y,
             y1: y + 1,
         };
-        let p = tri.v.map(|v| projected[v as usize].unpack());
-        if p.iter().all(|q| q.inv_w != 0.0) {
-            gl::rasterize_projected_lazy(&p, &varyings, scissor, &mut fragment);
-        } else {
-            let verts = [0, 1, 2].map(|k| ClipVertex {
-                clip: clip_from_world * mesh.positions[tri.v[k] as usize].extend(1.0),
-                varyings: varyings[k],
-            });
-            gl::rasterize_lazy(&verts, vp, scissor, &mut fragment);
-        }
-        // The triangles' share of the runs drawn, every `step` runs and at
-        // the last (so at most once per row of the image).
+        raster_mesh_triangle(
+            mesh,
+            projected,
+            &clip_from_world,
+            &tri,
+            &varyings,
+            vp,
+            scissor,
+            &mut fragment,
+        );
+        // The triangles' share of the runs drawn (so at most once per row
+        // of the image).
         let drawn = k as u64 + 1;
-        if drawn == next_report || drawn == n_runs {
-            if drawn == next_report {
-                next_report += step;
-            }
+        if reports.due(drawn) {
             let done = total * drawn / n_runs;
             if done > reported {
                 reported = done;
@@ -1034,6 +1082,20 @@ pub use shadow::*;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reports every ⌈total / parts⌉ items and at the last, counted by hand.
+    #[test]
+    fn reports_fall_on_each_step_and_the_last_item() {
+        let due = |total: u64, parts: u32| {
+            let mut r = Reports::new(total, parts);
+            (1..=total).filter(|d| r.due(*d)).collect::<Vec<u64>>()
+        };
+        assert_eq!(due(10, 3), [4, 8, 10]);
+        assert_eq!(due(9, 3), [3, 6, 9]);
+        assert_eq!(due(2, 5), [1, 2]);
+        assert_eq!(due(5, 0), [5]);
+        assert!(due(0, 4).is_empty());
+    }
 
     /// The packed projection keeps every vertex the clip volume admits,
     /// at the largest viewport, to the bit: its extreme corners (`x, y =
