@@ -62,20 +62,32 @@ pub struct Viewport {
 /// For `w = 1` (a parallel projection's points) `1/w` is 1 and each product
 /// by it is exact, so the division is skipped: the same values.
 pub fn window_from_clip(clip: Vec4, vp: Viewport) -> (f64, f64, f64) {
-    let (xn, yn, zn) = if clip.w == 1.0 {
-        (clip.x as f64, clip.y as f64, clip.z as f64)
+    window_and_inv_w(clip, vp).0
+}
+
+/// [`window_from_clip`] and the `1/w` it multiplied by (1 for `w = 1`).
+#[inline(always)]
+fn window_and_inv_w(clip: Vec4, vp: Viewport) -> ((f64, f64, f64), f64) {
+    let ((xn, yn, zn), inv_w) = if clip.w == 1.0 {
+        ((clip.x as f64, clip.y as f64, clip.z as f64), 1.0)
     } else {
         let inv_w = 1.0 / clip.w as f64;
         (
-            clip.x as f64 * inv_w,
-            clip.y as f64 * inv_w,
-            clip.z as f64 * inv_w,
+            (
+                clip.x as f64 * inv_w,
+                clip.y as f64 * inv_w,
+                clip.z as f64 * inv_w,
+            ),
+            inv_w,
         )
     };
     (
-        (xn + 1.0) * 0.5 * vp.width as f64,
-        (yn + 1.0) * 0.5 * vp.height as f64,
-        (zn + 1.0) * 0.5,
+        (
+            (xn + 1.0) * 0.5 * vp.width as f64,
+            (yn + 1.0) * 0.5 * vp.height as f64,
+            (zn + 1.0) * 0.5,
+        ),
+        inv_w,
     )
 }
 
@@ -278,16 +290,12 @@ pub struct Projected {
 
 /// Project a clip-space vertex: [`window_from_clip`], [`snap`], `1/w`.
 pub fn project(clip: Vec4, vp: Viewport) -> Projected {
-    let (x, y, z) = window_from_clip(clip, vp);
+    let ((x, y, z), inv_w) = window_and_inv_w(clip, vp);
     Projected {
         fx: snap(x),
         fy: snap(y),
         z,
-        inv_w: if clip.w == 1.0 {
-            1.0
-        } else {
-            1.0 / clip.w as f64
-        },
+        inv_w,
     }
 }
 
