@@ -213,7 +213,7 @@ fn broadleaf_1m_has_a_million_triangles_in_view() {
     assert!(leaves > 500_000, "{leaves} leaf triangles");
 }
 
-/// `sylva bench` prints every stage, the triangle and pixel counts and peak memory.
+/// `sylva bench` prints every stage, the triangle and pixel counts, the first run and peak memory.
 #[test]
 fn bench_reports_stages_counts_and_memory() {
     let o = sylva(&[
@@ -239,6 +239,7 @@ fn bench_reports_stages_counts_and_memory() {
         "sz-id",
         "final",
         "render",
+        "first run",
         "peak memory",
     ] {
         assert!(

@@ -615,6 +615,7 @@ fn bench(a: &BenchArgs, m: &ArgMatches, rep: &mut Reporter) -> Result<(), Usage>
         let mut triangles = 0;
         let mut boxes = 0;
         let mut build = 0.0;
+        let mut first_build = 0.0;
         // Run after run, as frame after frame: the buffers of one are
         // kept for the next (`spec/architecture.md`, "What a frame keeps").
         let mut frame = sylva::render::Frame::new();
@@ -647,6 +648,9 @@ fn bench(a: &BenchArgs, m: &ArgMatches, rep: &mut Reporter) -> Result<(), Usage>
             triangles = scene.polygons().mesh.triangles.len();
             boxes = b;
             build = built;
+            if run == 0 {
+                first_build = built;
+            }
         }
         println!(
             "scene {name}: {triangles} triangles, {boxes} texel boxes, {}x{} = {} pixels, sz-size {} = {} texels, {} runs (median seconds)",
@@ -659,6 +663,7 @@ fn bench(a: &BenchArgs, m: &ArgMatches, rep: &mut Reporter) -> Result<(), Usage>
         );
         println!("  {:<12} {build:.4}", "scene build");
         let mut total = 0.0;
+        let totals_first: f64 = totals.iter().filter_map(|(_, t)| t.first()).sum();
         for (stage, mut t) in totals {
             t.sort_by(|x, y| x.total_cmp(y));
             let median = t[t.len() / 2];
@@ -666,6 +671,10 @@ fn bench(a: &BenchArgs, m: &ArgMatches, rep: &mut Reporter) -> Result<(), Usage>
             println!("  {stage:<12} {median:.4}");
         }
         println!("  {:<12} {total:.4}", "render");
+        // The first run alone, as `sylva render` does it: a fresh process's
+        // first frame, every buffer new (`spec/performance.md`).
+        let first: f64 = first_build + totals_first;
+        println!("  {:<12} {first:.4} (scene build + render of run 1, its buffers new)", "first run");
         match peak_rss_kib() {
             Some(k) => println!("  peak memory  {:.1} MiB", k as f64 / 1024.0),
             None => println!("  peak memory  (not reported by this OS)"),
