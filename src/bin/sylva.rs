@@ -674,7 +674,10 @@ fn bench(a: &BenchArgs, m: &ArgMatches, rep: &mut Reporter) -> Result<(), Usage>
         // The first run alone, as `sylva render` does it: a fresh process's
         // first frame, every buffer new (`spec/performance.md`).
         let first: f64 = first_build + totals_first;
-        println!("  {:<12} {first:.4} (build and render of run 1, every buffer new)", "first run");
+        println!(
+            "  {:<12} {first:.4} (build and render of run 1, every buffer new)",
+            "first run"
+        );
         match peak_rss_kib() {
             Some(k) => println!("  peak memory  {:.1} MiB", k as f64 / 1024.0),
             None => println!("  peak memory  (not reported by this OS)"),
