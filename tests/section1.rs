@@ -1151,3 +1151,183 @@ fn validation_names_the_first_vertex_with_a_non_finite_number() {
         }
     }
 }
+
+/// A hand-made SZ-buffer for the PCF closed form: 8 × 8 texels, the
+/// light's projection `window = world` on x and y and `z_w = z`
+/// (`clip = (x/4 − 1, y/4 − 1, 2z − 1, 1)`, exact in f32). Texel `(x, y)`
+/// (window coordinates, y up) shadows a point of IDcolor 1 at depth ½
+/// (IDcolor 7, depth ¼) where `x ≤ 3` or `y = 7`; elsewhere it is lit by
+/// C3 (empty, row 0), by C2 (IDcolor 1, row 1) or by C1 (depth ¾).
+fn hand_sz_buffer() -> SzBuffer {
+    let vp = Viewport {
+        width: 8,
+        height: 8,
+    };
+    let mut ids = Pixmap::new(8, 8).unwrap();
+    let mut depth = vec![1.0f32; 64];
+    for y in 0..8u32 {
+        for x in 0..8u32 {
+            let (id, d) = if x <= 3 || y == 7 {
+                (7u8, 0.25)
+            } else if y == 0 {
+                (0, 1.0)
+            } else if y == 1 {
+                (1, 0.25)
+            } else {
+                (7, 0.75)
+            };
+            let j = sylva::gl::image_index(x, y, vp);
+            ids.pixels_mut()[j] = PremultipliedColorU8::from_rgba(0, 0, id, 255).unwrap();
+            depth[j] = d;
+        }
+    }
+    SzBuffer {
+        ids,
+        depth,
+        clip_from_world: glam::Mat4::from_cols(
+            Vec4::new(0.25, 0.0, 0.0, 0.0),
+            Vec4::new(0.0, 0.25, 0.0, 0.0),
+            Vec4::new(0.0, 0.0, 2.0, 0.0),
+            Vec4::new(-1.0, -1.0, -1.0, 1.0),
+        ),
+        viewport: vp,
+    }
+}
+
+/// An SC-buffer of 3 × 2 pixels: pixel 0 sees no polygon, pixels 1–5 see
+/// IDcolor 1 at depth ½ over the SZ texels (3, 3), (0, 0), (7, 7), (7, 0)
+/// and (4, 6) (their centres).
+fn hand_sc_buffer() -> ScBuffer {
+    let mut ids = Pixmap::new(3, 2).unwrap();
+    for (i, p) in ids.pixels_mut().iter_mut().enumerate() {
+        *p = PremultipliedColorU8::from_rgba(0, 0, (i > 0) as u8, 255).unwrap();
+    }
+    let at = |x: f32, y: f32| Vec3::new(x + 0.5, y + 0.5, 0.5);
+    ScBuffer {
+        ids,
+        position: vec![
+            Vec3::ZERO,
+            at(3.0, 3.0),
+            at(0.0, 0.0),
+            at(7.0, 7.0),
+            at(7.0, 0.0),
+            at(4.0, 6.0),
+        ],
+        viewport: Viewport {
+            width: 3,
+            height: 2,
+        },
+    }
+}
+
+/// PCF by hand (`spec/decisions.md`, "Shadow modes"): the mask is
+/// `to_u8(shadowed / k²)` over the `k × k` texels around the projection's
+/// texel, texels beyond the SZ-buffer counting as lit (C3). Counted by
+/// hand on `hand_sz_buffer`, 3 × 3: (3, 3) has columns 2 and 3 shadowing,
+/// 6 of 9 → 170; the corner (0, 0) has 4 texels inside, all shadowing,
+/// 4/9 → 113; (7, 7) has (6, 7) and (7, 7) → 2/9 → 57; (7, 0) has only
+/// lit texels inside (C3 and C2) → 0; (4, 6) has column 3 and (4, 7),
+/// (5, 7) → 5/9 → 142. 5 × 5 at (3, 3): columns 1–3 → 15/25 → 153.
+/// 1 × 1 is the one texel: 255 where it shadows.
+#[test]
+fn pcf_counts_the_shadowing_texels_of_its_kernel_by_hand() {
+    let (sz, sc) = (hand_sz_buffer(), hand_sc_buffer());
+    let scene = ground_scene(2.0, &[], 30.0, 60.0, oblique_camera());
+    let mask = |k| shadow_mask_with(&scene, &sc, &sz, ShadowMode::Pcf(k), &mut |_, _| {});
+    assert_eq!(mask(3), [0, 170, 113, 57, 0, 142]);
+    assert_eq!(mask(5)[1], 153);
+    assert_eq!(mask(1), [0, 255, 255, 255, 0, 0]);
+    // The paper's binary test at the one texel is PCF with k = 1.
+    assert_eq!(shadow_mask(&sc, &sz), mask(1));
+}
+
+/// The shadow mask reports its progress once per image row, as rows done
+/// of the image's height (here 2 rows of 3 pixels), in every mode.
+#[test]
+fn the_shadow_mask_reports_each_row_once() {
+    let (sz, sc) = (hand_sz_buffer(), hand_sc_buffer());
+    let scene = ground_scene(2.0, &[], 30.0, 60.0, oblique_camera());
+    for mode in [ShadowMode::Sz, ShadowMode::Pcf(3), ShadowMode::Exact] {
+        let mut calls = Vec::new();
+        shadow_mask_with(&scene, &sc, &sz, mode, &mut |done, total| {
+            calls.push((done, total))
+        });
+        assert_eq!(calls, [(1, 2), (2, 2)], "{mode:?}");
+    }
+}
+
+/// The exact shadow mode by hand: the sun straight overhead; the SC points
+/// lie on triangle 0 (their own, skipped); above them at `y = 1` a quad
+/// over `[−1, 1]²` (triangles 1 and 2) with an alpha-tested texture and a
+/// quad over `[2, 4] × [−1, 1]` (triangles 3 and 4) with the same texture
+/// not alpha-tested. The texture is 4 × 1 texels of alpha 0, 1, 0, 1 and
+/// the quads' `s = 0.375·(x + 1)`: from `x = −1` clear, opaque from
+/// `x = −⅓`, clear from `x = ⅓`. So, by hand: (−0.6, −0.7) is under clear
+/// texels (lit), (0, −0.5) under opaque ones of triangle 1 (shadowed; its
+/// IDcolor 2 is the point's own IDcolor 1 plus one), (0.6, −0.2) clear,
+/// (0.1, 0.6) opaque (triangle 2), (−0.8, 0.5) and (0.8, 0.9) clear, (3, 0)
+/// under the quad that is not alpha-tested (shadowed), (5, 0) under nothing.
+#[test]
+fn exact_shadows_by_hand_through_alpha_tested_texels() {
+    let mut scene = ground_scene(6.0, &[], 30.0, 60.0, oblique_camera());
+    let mut mesh = sylva::scene::Mesh::default();
+    let g = [(-6.0, -6.0), (6.0, -6.0), (0.0, 6.0)]
+        .map(|(x, z)| mesh.vertex(Vec3::new(x, 0.0, z), Vec3::Y, Vec2::ZERO));
+    mesh.triangle(g[0], g[1], g[2], 0);
+    for (x0, surface) in [(-1.0f32, 1u16), (2.0, 2)] {
+        let corner = |mesh: &mut sylva::scene::Mesh, dx: f32, z: f32| {
+            let uv = Vec2::new(0.375 * (dx + 1.0), 0.5 * (z + 1.0));
+            mesh.vertex(Vec3::new(x0 + 1.0 + dx, 1.0, z), -Vec3::Y, uv)
+        };
+        let a = corner(&mut mesh, -1.0, -1.0);
+        let b = corner(&mut mesh, 1.0, -1.0);
+        let c = corner(&mut mesh, 1.0, 1.0);
+        let d = corner(&mut mesh, -1.0, 1.0);
+        // Vertex orders with every corner's uv weighted somewhere.
+        mesh.triangle(b, a, c, surface);
+        mesh.triangle(a, c, d, surface);
+    }
+    scene.mesh = mesh;
+    let plain = scene.surfaces[0].clone();
+    for alpha_test in [true, false] {
+        scene.surfaces.push(Surface {
+            name: format!("leaf-{alpha_test}"),
+            texture: Some(0),
+            alpha_test,
+            ..plain.clone()
+        });
+    }
+    scene.textures = vec![Texture {
+        width: 4,
+        height: 1,
+        texels: vec![[0, 0, 0, 0], [0, 0, 0, 255], [0, 0, 0, 0], [0, 0, 0, 255]],
+    }];
+    scene.light.to_light = Vec3::Y;
+    let points = [
+        (-0.6, -0.7),
+        (0.0, -0.5),
+        (0.6, -0.2),
+        (0.1, 0.6),
+        (-0.8, 0.5),
+        (0.8, 0.9),
+        (3.0, 0.0),
+        (5.0, 0.0),
+    ];
+    let mut ids = Pixmap::new(9, 1).unwrap();
+    for (i, p) in ids.pixels_mut().iter_mut().enumerate() {
+        *p = PremultipliedColorU8::from_rgba(0, 0, (i > 0) as u8, 255).unwrap();
+    }
+    let mut position = vec![Vec3::ZERO];
+    position.extend(points.iter().map(|&(x, z)| Vec3::new(x, 0.0, z)));
+    let sc = ScBuffer {
+        ids,
+        position,
+        viewport: Viewport {
+            width: 9,
+            height: 1,
+        },
+    };
+    let sz = hand_sz_buffer();
+    let mask = shadow_mask_with(&scene, &sc, &sz, ShadowMode::Exact, &mut |_, _| {});
+    assert_eq!(mask, [0, 0, 255, 0, 255, 0, 0, 255, 0]);
+}
