@@ -316,3 +316,30 @@ fn a_light_cache_over_the_memory_limit_is_refused_naming_it() {
     s.apply("light-cache", "4").unwrap();
     assert!(s.check_light_cache_memory(493).is_ok());
 }
+
+/// Each cache point keeps its own value: with the sun tilted toward `+w`
+/// the two points of a column along w see different lengths of the box
+/// (the ray leaves through the face `w = 1`), and every point's value in a
+/// context asked all eight points in turn is, to the bit, the value of a
+/// new context asked that point alone.
+#[test]
+fn every_cache_point_keeps_its_own_value() {
+    let mut s = scene(Mesh::default());
+    s.polygons.light.to_light = Vec3::new(0.0, 1.0, 1.0).normalize();
+    let shared = Ctx::new(&s, ms(2));
+    let mut values = Vec::new();
+    for i in 0..2 {
+        for j in 0..2 {
+            for k in 0..2 {
+                let got = shared.cached_transmittance(0, point(i, j, k));
+                let alone = Ctx::new(&s, ms(2)).cached_transmittance(0, point(i, j, k));
+                assert_eq!(got.to_bits(), alone.to_bits(), "point ({i}, {j}, {k})");
+                values.push(got);
+            }
+        }
+    }
+    // Along w the values differ (so a point taking another's would show).
+    for pair in values.chunks_exact(2) {
+        assert_ne!(pair[0], pair[1], "{values:?}");
+    }
+}
