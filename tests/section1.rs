@@ -1194,30 +1194,39 @@ fn hand_sz_buffer() -> SzBuffer {
     }
 }
 
+/// A `width × height` SC-buffer by hand: pixel 0 sees no polygon (its
+/// position unused), pixel `i > 0` sees IDcolor 1 at `points[i − 1]`.
+fn sc_buffer_of(width: u32, height: u32, points: &[Vec3]) -> ScBuffer {
+    assert_eq!(points.len() + 1, (width * height) as usize);
+    let mut ids = Pixmap::new(width, height).unwrap();
+    for (i, p) in ids.pixels_mut().iter_mut().enumerate() {
+        *p = PremultipliedColorU8::from_rgba(0, 0, (i > 0) as u8, 255).unwrap();
+    }
+    let mut position = vec![Vec3::ZERO];
+    position.extend_from_slice(points);
+    ScBuffer {
+        ids,
+        position,
+        viewport: Viewport { width, height },
+    }
+}
+
 /// An SC-buffer of 3 × 2 pixels: pixel 0 sees no polygon, pixels 1–5 see
 /// IDcolor 1 at depth ½ over the SZ texels (3, 3), (0, 0), (7, 7), (7, 0)
 /// and (4, 6) (their centres).
 fn hand_sc_buffer() -> ScBuffer {
-    let mut ids = Pixmap::new(3, 2).unwrap();
-    for (i, p) in ids.pixels_mut().iter_mut().enumerate() {
-        *p = PremultipliedColorU8::from_rgba(0, 0, (i > 0) as u8, 255).unwrap();
-    }
     let at = |x: f32, y: f32| Vec3::new(x + 0.5, y + 0.5, 0.5);
-    ScBuffer {
-        ids,
-        position: vec![
-            Vec3::ZERO,
+    sc_buffer_of(
+        3,
+        2,
+        &[
             at(3.0, 3.0),
             at(0.0, 0.0),
             at(7.0, 7.0),
             at(7.0, 0.0),
             at(4.0, 6.0),
         ],
-        viewport: Viewport {
-            width: 3,
-            height: 2,
-        },
-    }
+    )
 }
 
 /// PCF by hand (`spec/decisions.md`, "Shadow modes"): the mask is
@@ -1313,20 +1322,8 @@ fn exact_shadows_by_hand_through_alpha_tested_texels() {
         (3.0, 0.0),
         (5.0, 0.0),
     ];
-    let mut ids = Pixmap::new(9, 1).unwrap();
-    for (i, p) in ids.pixels_mut().iter_mut().enumerate() {
-        *p = PremultipliedColorU8::from_rgba(0, 0, (i > 0) as u8, 255).unwrap();
-    }
-    let mut position = vec![Vec3::ZERO];
-    position.extend(points.iter().map(|&(x, z)| Vec3::new(x, 0.0, z)));
-    let sc = ScBuffer {
-        ids,
-        position,
-        viewport: Viewport {
-            width: 9,
-            height: 1,
-        },
-    };
+    let points: Vec<Vec3> = points.iter().map(|&(x, z)| Vec3::new(x, 0.0, z)).collect();
+    let sc = sc_buffer_of(9, 1, &points);
     let sz = hand_sz_buffer();
     let mask = shadow_mask_with(&scene, &sc, &sz, ShadowMode::Exact, &mut |_, _| {});
     assert_eq!(mask, [0, 0, 255, 0, 255, 0, 0, 255, 0]);
