@@ -343,3 +343,37 @@ fn every_cache_point_keeps_its_own_value() {
         assert_ne!(pair[0], pair[1], "{values:?}");
     }
 }
+
+/// Each cache point sits at the centre of its cell along every axis, by
+/// hand: with the sun along `+w` (`l = +z`) a shadow ray from world
+/// `(x, y, z)` runs through the rest of its voxel column to the face
+/// `z = 1`, so its optical depth is `γ·ρ(i, j)·(1 − z)`, and with
+/// `shadow-step` ¼ the samples at `(k + ½)·¼` from the point split
+/// `1 − z` = ¾ (points `k = 0`, `z = ¼`) and ¼ (`k = 1`, `z = ¾`) into whole
+/// quarters: E7 is `exp(−2·ρ·¾)` and `exp(−2·ρ·¼)` exactly. A point placed
+/// at `k/N` or `(k + 1)/N` instead would see 1 or ½ of the column (and at
+/// `u` or `v` off-centre the neighbouring voxel's density).
+#[test]
+fn cache_points_sit_at_the_centres_of_their_cells_along_every_axis() {
+    let mut s = scene(Mesh::default());
+    s.polygons.light.to_light = Vec3::Z;
+    let ctx = Ctx::new(&s, ms(2));
+    for i in 0..2 {
+        for j in 0..2 {
+            for (k, depth) in [(0, 0.75f64), (1, 0.25)] {
+                let want = (-(GAMMA as f64) * RHO[i as usize][j as usize] * depth).exp();
+                close(
+                    ctx.cached_transmittance(0, point(i, j, k)),
+                    want,
+                    &format!("point ({i}, {j}, {k}) by hand"),
+                );
+            }
+        }
+    }
+    // (0, 1, 0) by hand: ρ = 1.0, depth ¾: e^−1.5.
+    close(
+        ctx.cached_transmittance(0, point(0, 1, 0)),
+        (-1.5f64).exp(),
+        "point (0, 1, 0) = e^-1.5",
+    );
+}
