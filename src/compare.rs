@@ -518,15 +518,7 @@ pub fn write_mask(path: &Path, width: u32, height: u32, pass: &[bool]) -> Result
         .iter()
         .flat_map(|p| if *p { [0u8, 200, 0] } else { [255u8, 0, 0] })
         .collect();
-    image::save_buffer_with_format(
-        path,
-        &rgb,
-        width,
-        height,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| Error::Io(format!("{}: {e}", path.display())))
+    write_rgb_png(path, width, height, &rgb)
 }
 
 /// One stage's verdict in [`check`].
