@@ -1328,6 +1328,21 @@ fn media(file: &str, path: &Path, v: &Value) -> Result<MediaPart, Error> {
                 ),
             ));
         }
+        // Each level halves the one before: `choose_level` doubles the
+        // footprint per level (section3.md, "Inputs").
+        if let Some(k) = (1..h.levels.len()).find(|k| h.levels[*k] * 2 != h.levels[k - 1]) {
+            return Err(bad(
+                file,
+                &at,
+                format!(
+                    "{}: level {k} has {} voxels per edge, not half of level {}'s {}",
+                    hp.display(),
+                    h.levels[k],
+                    k - 1,
+                    h.levels[k - 1]
+                ),
+            ));
+        }
         let stem = hp
             .file_stem()
             .map(|s| s.to_string_lossy().to_string())

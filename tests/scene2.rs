@@ -660,6 +660,20 @@ fn media_whose_sizes_disagree_with_their_headers_are_refused() {
         "media.volumes[0]",
         &["volume-0-level-1.bin", "voxels of 7 floats"],
     );
+    // Levels that do not halve (8, then 5) are refused before any level is
+    // read, naming the first such level.
+    let header = ex.join("volume-0.json");
+    let text = std::fs::read_to_string(&header).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["levels"], serde_json::json!([16, 8, 4, 2, 1]), "{text}");
+    v["levels"] = serde_json::json!([16, 8, 5, 2, 1]);
+    std::fs::write(&header, v.to_string()).unwrap();
+    refused(
+        "volume-levels",
+        &body,
+        "media.volumes[0]",
+        &["level 2 has 5 voxels per edge, not half of level 1's 8"],
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
