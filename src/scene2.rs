@@ -246,6 +246,18 @@ struct VolumeHeader {
     layout: String,
 }
 
+/// The first corner `c` (0..8, `q = (c & 1, c >> 1 & 1, c >> 2 & 1)`) at
+/// which the determinant `J_u·(J_v × J_w)` of the box's Jacobian (A12's,
+/// as Newton computes it) is not positive, with that determinant.
+fn inverted_corner(b: &TexelBox) -> Option<(usize, f32)> {
+    (0..8).find_map(|c| {
+        let q = Vec3::new((c & 1) as f32, (c >> 1 & 1) as f32, (c >> 2 & 1) as f32);
+        let j = b.jacobian(q);
+        let det = j[0].dot(j[1].cross(j[2]));
+        (!(det > 0.0)).then_some((c, det))
+    })
+}
+
 /// One field's value as `T`; a type error names the field.
 fn field<T: DeserializeOwned>(file: &str, name: &str, v: &Value) -> Result<T, Error> {
     T::deserialize(v).map_err(|e| bad(file, name, e))
@@ -1293,10 +1305,24 @@ fn media(file: &str, path: &Path, v: &Value) -> Result<MediaPart, Error> {
             if !bx.corners.iter().flatten().all(|x| x.is_finite()) {
                 return Err(bad(file, &at, "every corner must be finite"));
             }
-            out.boxes.push(TexelBox {
+            let tb = TexelBox {
                 corners: bx.corners.map(Vec3::from),
                 grid: bx.grid,
-            });
+            };
+            // A12 places no point in a box whose map is inverted, folded or
+            // flat; such a box would draw nothing, silently.
+            if let Some((c, det)) = inverted_corner(&tb) {
+                return Err(bad(
+                    file,
+                    &at,
+                    format!(
+                        "the box is inverted, folded or flat at corner {c}: its map's Jacobian \
+                         determinant there is {det} (corners 1, 2 and 4 must lie along +u, +v \
+                         and +w of a right-handed frame from corner 0)"
+                    ),
+                ));
+            }
+            out.boxes.push(tb);
         }
     }
     out.grass_first_box = m.grass_first_box.unwrap_or(out.boxes.len());

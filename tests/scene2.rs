@@ -677,6 +677,64 @@ fn media_whose_sizes_disagree_with_their_headers_are_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A texel box whose map is inverted (corners 0 and 1, 2 and 3, … swapped:
+/// u runs the other way, a left-handed frame) would place no sample (A12)
+/// and draw nothing; it is refused naming the box and the corner.
+#[test]
+fn an_inverted_texel_box_is_refused_naming_its_corner() {
+    let (dir, _) = bad_case("inverted-setup", "\"sky\": [0, 0, 0]");
+    let mut s = scenes::default_settings("pine").unwrap();
+    for (k, v) in [("width", "16"), ("height", "12"), ("texel-resolution", "4")] {
+        s.apply(k, v).unwrap();
+    }
+    let built = sylva::render::BuiltScene::build("pine", &s).unwrap();
+    let ex = sylva::scene2::write_export(&dir, &built, &s).unwrap();
+    let boxes = ex.join("texel-boxes.json");
+    let grids: Vec<String> = (0..)
+        .map(|i| ex.join(format!("texel-grid-{i}.json")))
+        .take_while(|p| p.exists())
+        .map(|p| format!("\"{}\"", p.display()))
+        .collect();
+    let body = format!(
+        r#""image": {{"width": 16, "height": 12}}, "media": {{"texel_grids": [{}], "texel_boxes": "{}"}}"#,
+        grids.join(", "),
+        boxes.display()
+    );
+    // As exported, the boxes load (the scene renders).
+    let (ok_dir, p) = bad_case("inverted-as-exported", &body);
+    let o = sylva(&[
+        "render",
+        p.to_str().unwrap(),
+        "--out",
+        ok_dir.join("out").to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::remove_dir_all(&ok_dir).unwrap();
+    let text = std::fs::read_to_string(&boxes).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let c = v[3]["corners"].as_array().unwrap().clone();
+    let swapped: Vec<serde_json::Value> = (0..8).map(|k| c[k ^ 1].clone()).collect();
+    v[3]["corners"] = serde_json::Value::Array(swapped);
+    std::fs::write(&boxes, v.to_string()).unwrap();
+    refused(
+        "inverted",
+        &body,
+        "media.texel_boxes",
+        &[
+            "box 3",
+            "inverted, folded or flat at corner 0",
+            "right-handed",
+        ],
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Fields out of range or of the wrong type are refused naming the field,
 /// before any file is read.
 #[test]
