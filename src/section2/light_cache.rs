@@ -119,12 +119,9 @@ impl Ctx<'_> {
                     if wt == 0.0 {
                         continue;
                     }
-                    let ijk = [
-                        (ix + dx).min(n[0] - 1),
-                        (iy + dy).min(n[1] - 1),
-                        (iz + dz).min(n[2] - 1),
-                    ];
-                    t += wt * self.cache_point(b, n, ijk);
+                    // Within 0..N: i ≤ N − 2, and with N = 1 the term of
+                    // d = 1 has weight f = 0 and was left out.
+                    t += wt * self.cache_point(b, n, [ix + dx, iy + dy, iz + dz]);
                 }
             }
         }
