@@ -377,3 +377,28 @@ fn cache_points_sit_at_the_centres_of_their_cells_along_every_axis() {
         "point (0, 1, 0) = e^-1.5",
     );
 }
+
+/// The landscape's texel light (`Ctx::texel_transmittance`, polygons not
+/// tested): without the cache the literal E7 by hand, `exp(−2·(½·0.2 +
+/// 1·1.0))` = e^−2.2 from the sample at `(½, ½, ½)` of the box, and
+/// `exp(−2·(0.2 + 1.0))` = e^−2.4 from a point of no box under it, whose
+/// ray crosses the whole column (8 shadow samples of ¼ m from the box's
+/// face); with the cache, a cache point's value (the same hand value) for
+/// the sample and still the literal E7 for the point of no box.
+#[test]
+fn the_landscapes_texel_light_is_e7_by_hand_with_and_without_the_cache() {
+    let s = scene(Mesh::default());
+    for n in [0, 2] {
+        let ctx = Ctx::new(&s, ms(n));
+        close(
+            ctx.texel_transmittance(Vec3::new(0.5, 0.5, 0.5), Some(0)),
+            (-2.2f64).exp(),
+            &format!("light-cache={n}: the sample at (½, ½, ½)"),
+        );
+        close(
+            ctx.texel_transmittance(Vec3::new(0.5, -1.0, 0.5), None),
+            (-2.4f64).exp(),
+            &format!("light-cache={n}: a point of no box below the column"),
+        );
+    }
+}
