@@ -569,6 +569,35 @@ fn s5_composite_selects_b_exactly_where_shadowed() {
     assert!(s5_composite(&a, &b, &[0; 16]).is_err());
 }
 
+/// S5 with a soft (PCF) mask: for every 8-bit channel value of A and of B
+/// and every mask value `m` (all 2^24 triples, one per pixel of a 4096 ×
+/// 4096 image), tiny-skia's masked draw gives the rounded blend
+/// `(B·m + A·(255 − m) + 127) / 255` in integers (`/` truncating), the
+/// formula `spec/decisions.md` ("Shadow modes") gives a port.
+#[test]
+fn s5_composite_with_a_soft_mask_is_the_rounded_blend_for_every_value() {
+    let side = 4096u32;
+    let mut a = Pixmap::new(side, side).unwrap();
+    let mut b = Pixmap::new(side, side).unwrap();
+    let mut mask = vec![0u8; (side * side) as usize];
+    // Pixel i: A = i & 255, B = (i >> 8) & 255, m = i >> 16 (in the red
+    // channel; green and blue carry A and B swapped and B alone).
+    for (i, (pa, pb)) in a.pixels_mut().iter_mut().zip(b.pixels_mut()).enumerate() {
+        let (va, vb) = ((i & 255) as u8, ((i >> 8) & 255) as u8);
+        *pa = PremultipliedColorU8::from_rgba(va, vb, 0, 255).unwrap();
+        *pb = PremultipliedColorU8::from_rgba(vb, va, vb, 255).unwrap();
+        mask[i] = (i >> 16) as u8;
+    }
+    let f = s5_composite(&a, &b, &mask).unwrap();
+    let blend = |a: u32, b: u32, m: u32| ((b * m + a * (255 - m) + 127) / 255) as u8;
+    for (i, px) in f.pixels().iter().enumerate() {
+        let (va, vb, m) = ((i & 255) as u32, ((i >> 8) & 255) as u32, (i >> 16) as u32);
+        let want = [blend(va, vb, m), blend(vb, va, m), blend(0, vb, m), 255];
+        let got = [px.red(), px.green(), px.blue(), px.alpha()];
+        assert_eq!(got, want, "A {va}, B {vb}, m {m}");
+    }
+}
+
 /// Alpha-tested leaves (A4): a quad textured with a 2×2 checker of alpha
 /// (opaque where ⌊2s⌋ + ⌊2t⌋ is even) under an overhead sun: SZ texels under
 /// opaque cells hold the quad, under transparent cells the ground, so the
