@@ -90,3 +90,59 @@ fn no_specular_when_normal_is_perpendicular_to_light() {
     let c = gl_vertex_color(Vec3::new(0.8, 0.0, -0.6), Vec3::Z, &m, &l, Terms::Full);
     assert_relative_eq!(c.x, 0.07, epsilon = 1e-6);
 }
+
+/// 0^0 = 1 also where n⊙h is clamped to 0: n = (1, 0, −0.4)/√1.16 faces
+/// away from h ∝ (0.6, 0, 1.8) (n·h ∝ 0.6 − 0.72 < 0) but toward L
+/// (n·L = 0.28/√1.16 = 0.2599725), so at shininess 0 the specular term is
+/// s_cm·s_cl = 0.5: r = 0.01 + 0.06 + 0.5·0.2599725 + 0.5 = 0.69998625.
+#[test]
+fn shininess_zero_gives_full_specular_even_where_n_faces_away_from_h() {
+    let (mut m, l) = setup();
+    m.shininess = 0.0;
+    let n = Vec3::new(1.0, 0.0, -0.4).normalize();
+    let c = gl_vertex_color(n, Vec3::Z, &m, &l, Terms::Full);
+    assert_relative_eq!(
+        c.x,
+        0.01 + 0.06 + 0.5 * 0.28 / 1.16f32.sqrt() + 0.5,
+        epsilon = 1e-6
+    );
+    // At shininess 2 the same normal has no specular: 0² = 0.
+    m.shininess = 2.0;
+    let c = gl_vertex_color(n, Vec3::Z, &m, &l, Terms::Full);
+    assert_relative_eq!(
+        c.x,
+        0.01 + 0.06 + 0.5 * 0.28 / 1.16f32.sqrt(),
+        epsilon = 1e-6
+    );
+}
+
+/// §2's lit polygon (`GlLighting::color_lit`): the sun's diffuse and
+/// specular terms scaled by the light fraction. With lit = ½ at n = +z
+/// (the first test's terms halved): r = 0.01 + 0.06 + 0.40·½ + 0.45·½ =
+/// 0.495, g = 0.02 + 0.09 + 0.20·½ + 0.45·½ = 0.435, b = 0.03 + 0.12 +
+/// 0.08·½ + 0.45·½ = 0.415.
+#[test]
+fn a_fraction_of_the_sun_scales_its_diffuse_and_specular_terms() {
+    let (m, l) = setup();
+    let c = sylva::lighting::GlLighting::new(Vec3::Z, &l).color_lit(Vec3::Z, &m, 0.5);
+    assert_relative_eq!(c.x, 0.495, epsilon = 1e-6);
+    assert_relative_eq!(c.y, 0.435, epsilon = 1e-6);
+    assert_relative_eq!(c.z, 0.415, epsilon = 1e-6);
+    assert_eq!(c.w, 0.75);
+}
+
+/// §2's I0 and Ia, §3's sun and ambient (`Light::sun_rgb`, `ambient_rgb`):
+/// the light's diffuse colour, and the scene ambient plus the light's
+/// ambient, channel by channel (0.2 + 0.1 = 0.3, and 0.05 + 0.2 = 0.25).
+#[test]
+fn the_sun_and_the_ambient_of_sections_2_and_3_by_hand() {
+    let (_, mut l) = setup();
+    l.diffuse = Vec4::new(0.9, 0.8, 0.7, 1.0);
+    l.ambient = Vec4::new(0.1, 0.3, 0.05, 1.0);
+    l.scene_ambient = Vec4::new(0.2, 0.4, 0.2, 1.0);
+    assert_eq!(l.sun_rgb(), Vec3::new(0.9, 0.8, 0.7));
+    let a = l.ambient_rgb();
+    assert_relative_eq!(a.x, 0.3, epsilon = 1e-7);
+    assert_relative_eq!(a.y, 0.7, epsilon = 1e-7);
+    assert_relative_eq!(a.z, 0.25, epsilon = 1e-7);
+}
