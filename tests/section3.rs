@@ -792,3 +792,42 @@ fn volume_check_tie_order_changes_final_beyond_the_fuzzy_tolerance() {
     );
     assert!(fraction > 0.01, "{:.2} % of pixels", 100.0 * fraction);
 }
+
+/// V1's reach (`media::v1_reach`, how far the landscape shades a pixel's
+/// samples) is the count its composite uses. By hand: six samples of
+/// α = 0.95 leave T = 0.05^k, 1.25·10⁻⁴ after three (not yet below
+/// `TERMINATION` = 10⁻⁴) and 6.25·10⁻⁶ after four, so four are composited;
+/// three of α = ½ never terminate (all three); none gives 0. Then, for
+/// seeded random lists, it equals `v1_composite`'s count.
+#[test]
+fn v1_reach_is_the_number_of_samples_the_composite_uses() {
+    use sylva::media::{v1_composite, v1_reach};
+    let of = |alphas: &[f32]| -> Vec<Sample> {
+        alphas
+            .iter()
+            .enumerate()
+            .map(|(k, a)| sample(k as f32, 0, k as u32, *a, Vec3::ONE))
+            .collect()
+    };
+    assert_eq!(v1_reach(&of(&[0.95; 6])), 4);
+    assert_eq!(v1_composite(&of(&[0.95; 6])).2, 4);
+    assert_eq!(v1_reach(&of(&[0.5; 3])), 3);
+    assert_eq!(v1_reach(&[]), 0);
+    let mut rng = sylva::rng::Pcg32::seeded(11);
+    for case in 0..2000 {
+        let n = (rng.next_u32() % 40) as usize;
+        let alphas: Vec<f32> = (0..n)
+            .map(|_| match rng.next_u32() % 4 {
+                0 => 0.0,
+                1 => 1.0,
+                _ => (rng.next_u32() % 1000) as f32 / 1000.0,
+            })
+            .collect();
+        let s = of(&alphas);
+        assert_eq!(
+            v1_reach(&s),
+            v1_composite(&s).2 as usize,
+            "case {case}: {alphas:?}"
+        );
+    }
+}
