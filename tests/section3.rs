@@ -813,6 +813,13 @@ fn v1_reach_is_the_number_of_samples_the_composite_uses() {
     assert_eq!(v1_composite(&of(&[0.95; 6])).2, 4);
     assert_eq!(v1_reach(&of(&[0.5; 3])), 3);
     assert_eq!(v1_reach(&[]), 0);
+    // The boundary: these two opacities leave T = (1 − α1)·(1 − α2) equal to
+    // TERMINATION to the bit (1 − α exact for α in [½, 1], the product
+    // rounded once), which is not below it, so the third sample counts.
+    let (a1, a2) = (0.989_979_86f32, 0.990_020_1f32);
+    assert_eq!((1.0 - a1) * (1.0 - a2), TERMINATION);
+    assert_eq!(v1_reach(&of(&[a1, a2, 0.5])), 3);
+    assert_eq!(v1_composite(&of(&[a1, a2, 0.5])).2, 3);
     let mut rng = sylva::rng::Pcg32::seeded(11);
     for case in 0..2000 {
         let n = (rng.next_u32() % 40) as usize;
