@@ -120,15 +120,23 @@ fn shininess_zero_gives_full_specular_even_where_n_faces_away_from_h() {
 /// specular terms scaled by the light fraction. With lit = ½ at n = +z
 /// (the first test's terms halved): r = 0.01 + 0.06 + 0.40·½ + 0.45·½ =
 /// 0.495, g = 0.02 + 0.09 + 0.20·½ + 0.45·½ = 0.435, b = 0.03 + 0.12 +
-/// 0.08·½ + 0.45·½ = 0.415.
+/// 0.08·½ + 0.45·½ = 0.415. With the light's diffuse d_cl = 0.5 as well,
+/// the diffuse terms halve again: r = 0.07 + 0.5·0.5·0.8·½ + 0.225 = 0.395,
+/// g = 0.11 + 0.25·0.5·0.4 + 0.225 = 0.385, b = 0.15 + 0.1·0.5·0.4 + 0.225
+/// = 0.395.
 #[test]
 fn a_fraction_of_the_sun_scales_its_diffuse_and_specular_terms() {
-    let (m, l) = setup();
+    let (m, mut l) = setup();
     let c = sylva::lighting::GlLighting::new(Vec3::Z, &l).color_lit(Vec3::Z, &m, 0.5);
     assert_relative_eq!(c.x, 0.495, epsilon = 1e-6);
     assert_relative_eq!(c.y, 0.435, epsilon = 1e-6);
     assert_relative_eq!(c.z, 0.415, epsilon = 1e-6);
     assert_eq!(c.w, 0.75);
+    l.diffuse = Vec4::new(0.5, 0.5, 0.5, 1.0);
+    let c = sylva::lighting::GlLighting::new(Vec3::Z, &l).color_lit(Vec3::Z, &m, 0.5);
+    assert_relative_eq!(c.x, 0.395, epsilon = 1e-6);
+    assert_relative_eq!(c.y, 0.385, epsilon = 1e-6);
+    assert_relative_eq!(c.z, 0.395, epsilon = 1e-6);
 }
 
 /// §2's I0 and Ia, §3's sun and ambient (`Light::sun_rgb`, `ambient_rgb`):
