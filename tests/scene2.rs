@@ -613,17 +613,22 @@ fn more_triangles_than_idcolors_name_is_refused() {
     refused("triangles", &body, "trees", &["16777215", "IDcolors"]);
 }
 
-/// A texel grid whose data is shorter than its header says, and a volume
-/// level likewise, are refused naming the file.
-#[test]
-fn media_whose_sizes_disagree_with_their_headers_are_refused() {
-    let (dir, _) = bad_case("media-setup", "\"sky\": [0, 0, 0]");
+/// `pine` at 16 × 12 with 4³ texel grids, exported into `dir`; the export's folder.
+fn small_pine_export(dir: &std::path::Path) -> PathBuf {
     let mut s = scenes::default_settings("pine").unwrap();
     for (k, v) in [("width", "16"), ("height", "12"), ("texel-resolution", "4")] {
         s.apply(k, v).unwrap();
     }
     let built = sylva::render::BuiltScene::build("pine", &s).unwrap();
-    let ex = sylva::scene2::write_export(&dir, &built, &s).unwrap();
+    sylva::scene2::write_export(dir, &built, &s).unwrap()
+}
+
+/// A texel grid whose data is shorter than its header says, and a volume
+/// level likewise, are refused naming the file.
+#[test]
+fn media_whose_sizes_disagree_with_their_headers_are_refused() {
+    let (dir, _) = bad_case("media-setup", "\"sky\": [0, 0, 0]");
+    let ex = small_pine_export(&dir);
     let bin = ex.join("texel-grid-0.bin");
     let bytes = std::fs::read(&bin).unwrap();
     std::fs::write(&bin, &bytes[..bytes.len() - 4]).unwrap();
@@ -683,12 +688,7 @@ fn media_whose_sizes_disagree_with_their_headers_are_refused() {
 #[test]
 fn an_inverted_texel_box_is_refused_naming_its_corner() {
     let (dir, _) = bad_case("inverted-setup", "\"sky\": [0, 0, 0]");
-    let mut s = scenes::default_settings("pine").unwrap();
-    for (k, v) in [("width", "16"), ("height", "12"), ("texel-resolution", "4")] {
-        s.apply(k, v).unwrap();
-    }
-    let built = sylva::render::BuiltScene::build("pine", &s).unwrap();
-    let ex = sylva::scene2::write_export(&dir, &built, &s).unwrap();
+    let ex = small_pine_export(&dir);
     let boxes = ex.join("texel-boxes.json");
     let grids: Vec<String> = (0..)
         .map(|i| ex.join(format!("texel-grid-{i}.json")))
