@@ -1356,7 +1356,9 @@ fn media(file: &str, path: &Path, v: &Value) -> Result<MediaPart, Error> {
         }
         // Each level halves the one before: `choose_level` doubles the
         // footprint per level (section3.md, "Inputs").
-        if let Some(k) = (1..h.levels.len()).find(|k| h.levels[*k] * 2 != h.levels[k - 1]) {
+        if let Some(k) =
+            (1..h.levels.len()).find(|k| h.levels[*k].checked_mul(2) != Some(h.levels[k - 1]))
+        {
             return Err(bad(
                 file,
                 &at,

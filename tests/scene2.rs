@@ -679,6 +679,15 @@ fn media_whose_sizes_disagree_with_their_headers_are_refused() {
         "media.volumes[0]",
         &["level 2 has 5 voxels per edge, not half of level 1's 8"],
     );
+    // A level too large to double is refused the same way, not overflowed.
+    v["levels"] = serde_json::json!([16, 4294967295u32]);
+    std::fs::write(&header, v.to_string()).unwrap();
+    refused(
+        "volume-levels-huge",
+        &body,
+        "media.volumes[0]",
+        &["level 1 has 4294967295 voxels per edge, not half of level 0's 16"],
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
